@@ -14,6 +14,11 @@ Each folder ``fmus/<package>/`` holding an FMU script ``<ClassName>.py`` becomes
    compiled here with the system C compiler) in front of pythonfmu's binary, so that
    logged errors are returned as fmi2Error (see the shim's header). The win64 binary
    is pythonfmu's own: there, errors are reported as fmi2Fatal.
+5. The C sources of a package (``fmus/<package>/*.c``: rover_planar's compiled
+   internal-step loop) are compiled for linux64 into ``resources/<package>/<name>.so``,
+   next to the module that loads them; elsewhere that module falls back to its Python
+   twin (see rover_planar/rover_native.py). For in-process use they are compiled in
+   place in the source tree (``build_in_place``, git-ignored).
 
 An FMU is rebuilt only when the SHA-256 of its sources (package files, fmus/common,
 this file, pythonfmu's version) differs from the one recorded next to it; ``ensure_fmu``
@@ -90,11 +95,15 @@ def fmu_scripts():
 
 #: Folders of an FMU package that are not part of the FMU (cross-check references).
 EXCLUDED = ("__pycache__", "reference")
+#: Suffix of the libraries compiled from a package's C sources (build products: the
+#: FMU gets freshly compiled ones, see build_fmu).
+LIBRARY_SUFFIX = ".so"
 
 
 def _excluded(relative):
-    """True for a package file that is not packed into the FMU."""
-    return any(part in EXCLUDED for part in Path(relative).parts)
+    """True for a package file that is not packed into the FMU as it is."""
+    relative = Path(relative)
+    return relative.suffix == LIBRARY_SUFFIX or any(part in EXCLUDED for part in relative.parts)
 
 
 def source_hash(script):
@@ -120,28 +129,56 @@ def import_sources():
 
 
 def load_model_class(script):
-    """Import an FMU script from the source tree and return its model class."""
+    """Import an FMU script from the source tree (its C sources compiled in place first)
+    and return its model class."""
     import_sources()
+    build_in_place(script.parent)
     spec = importlib.util.spec_from_file_location(f"_fmu_script_{script.stem}", script)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return getattr(module, script.stem)
 
 
+def _compile(source, out, *flags):
+    """Compile the C file ``source`` into the shared library ``out``; returns ``out``.
+
+    -ffp-contract=off: no fused multiply-add, so that compiled arithmetic rounds like
+    Python's (rover_planar's compiled loop is bit-identical to its Python twin).
+    """
+    compiler = shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc")
+    if compiler is None:
+        raise RuntimeError(f"building the FMUs needs a C compiler (cc or gcc) for {source}; "
+                           "install gcc")
+    subprocess.run([compiler, "-shared", "-fPIC", "-O2", "-ffp-contract=off", "-Wall",
+                    "-Wextra", "-Werror", *flags, str(source), "-o", str(out)], check=True)
+    return Path(out)
+
+
 def _shim_library(workdir):
     """Compile the status shim into ``workdir`` and return its path."""
     import fmpy
 
-    compiler = shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc")
-    if compiler is None:
-        raise RuntimeError("building the FMUs needs a C compiler (cc or gcc) for "
-                           "fmus/common/status_shim.c; install gcc")
-    out = Path(workdir) / "shim.so"
     include = Path(fmpy.__file__).parent / "c-code"
-    subprocess.run([compiler, "-shared", "-fPIC", "-O2", "-Wall", "-Werror",
-                    f"-I{include}", str(COMMON / "status_shim.c"), "-ldl", "-o", str(out)],
-                   check=True)
-    return out
+    return _compile(COMMON / "status_shim.c", Path(workdir) / "shim.so", f"-I{include}", "-ldl")
+
+
+def native_sources(package_dir):
+    """The C sources of an FMU package (compiled next to its modules, linux64)."""
+    return sorted(Path(package_dir).glob("*.c"))
+
+
+def build_in_place(package_dir):
+    """Compile a package's C sources next to them in the source tree, where a library is
+    missing or older than its source (for in-process use: cosim.master.DirectBackend,
+    the tests). Returns the libraries' paths."""
+    built = []
+    for source in native_sources(package_dir):
+        library = source.with_suffix(LIBRARY_SUFFIX)
+        if not library.exists() or library.stat().st_mtime < source.stat().st_mtime:
+            temporary = library.with_name(f".{library.name}.{os.getpid()}.tmp")
+            os.replace(_compile(source, temporary), library)
+        built.append(library)
+    return built
 
 
 def _unit_definitions(units):
@@ -222,6 +259,9 @@ def build_fmu(name, script, dest):
                 out.writestr(item.filename, data)
             out.writestr("documentation/index.html", _readme_html(script.parent / "readme.md", name))
             out.writestr("resources/requirements.txt", _requirements(script.parent))
+            for source in native_sources(script.parent):
+                library = _compile(source, tmp / source.with_suffix(LIBRARY_SUFFIX).name)
+                out.write(library, f"resources/{script.parent.name}/{library.name}")
         dest.parent.mkdir(parents=True, exist_ok=True)
         shutil.move(partial, dest.with_suffix(".fmu.tmp"))
         os.replace(dest.with_suffix(".fmu.tmp"), dest)

@@ -54,6 +54,7 @@ from dataclasses import dataclass
 import pymunk
 from pymunk._chipmunk_cffi import lib
 
+from rover_planar import rover_native
 from rover_planar.drive import VehicleSpeedPI, WheelSpeedPI
 from rover_planar.linkage import box_pitch_inertia, two_bar_link
 from rover_planar.wheel_load import linearized_wheel_load
@@ -231,10 +232,15 @@ class PlanarRover:
     speed_control : SpeedControl or None
         Outer loop on the chassis forward speed (cascade, drive.VehicleSpeedPI); None:
         every wheel's spin reference is speed_command / wheel radius.
+    native : bool or None
+        Run the internal steps by the compiled loop (:mod:`rover_planar.rover_native`):
+        True requires it (ValueError where it cannot be loaded), False runs them in
+        Python, None (default) uses the compiled loop where it can be loaded. The results
+        are the same bit for bit; :attr:`native` tells which one runs.
     """
 
     def __init__(self, linkage, masses, drive, gravity, differential_ratio, dt_max,
-                 iterations, x_rear, z_axle, speed_control=None):
+                 iterations, x_rear, z_axle, speed_control=None, native=None):
         if not (math.isfinite(gravity) and gravity > 0.0):
             raise ValueError(f"gravity {gravity} m/s2 is out of range: must be > 0")
         if not 0.5 <= differential_ratio <= 1.0:
@@ -254,6 +260,18 @@ class PlanarRover:
                            VehicleSpeedPI(speed_control.kp, speed_control.ki,
                                           speed_control.slip_max))
         self._build(gravity, differential_ratio, iterations, x_rear, z_axle)
+        function = None if native is False else rover_native.load_library()
+        if native and function is None:
+            raise ValueError(f"the compiled internal-step loop {rover_native.LIBRARY} "
+                             "cannot be loaded (build it: python -m cosim.build)")
+        #: True when the compiled loop runs the internal steps.
+        self.native = function is not None
+        if self.native:
+            self._native = rover_native.NativeSubsteps(function, self._space_ptr,
+                                                       self._body_ptr, self.controllers[0])
+            self._substeps = self._native_substeps
+        else:
+            self._substeps = self._python_substeps
 
     # -- construction ------------------------------------------------------------
     def _build(self, gravity, differential_ratio, iterations, x_rear, z_axle):
@@ -303,7 +321,7 @@ class PlanarRover:
         self._wheel_ptr = self._body_ptr[3:]
         self._carrier_ptr = (self.rocker._body, self.bogie._body)
         self._carrier_index = (0, 1, 1)
-        self._read_state()
+        self._state = self._read_state()
 
     # -- integration ---------------------------------------------------------------
     def advance(self, h, loads, speed_command):
@@ -342,6 +360,26 @@ class PlanarRover:
         else:  # sampled at the communication point, held over the step
             omega_ref = self.speed_loop.rim_speed(speed_command, self._state[0][2],
                                                   h) / self.radius
+        out = self._substeps(loads, omega_ref, dt, n)
+        vc_start, vc, peak, sum_front, sum_middle, sum_rear = out[:6]
+        self._state = [tuple(out[6 + 6 * k:12 + 6 * k]) for k in range(len(self.bodies))]
+        summary = StepSummary(az_mean=(vc - vc_start) / h, az_peak=peak,
+                              torque_mean=[sum_front / n, sum_middle / n, sum_rear / n])
+        self._check_bounds(summary)
+        return summary
+
+    def _python_substeps(self, loads, omega_ref, dt, n):
+        """The n internal steps of :meth:`advance` in Python; the same loop as
+        rover_substeps.c (:mod:`rover_planar.rover_native`), operation for operation.
+
+        Returns
+        -------
+        list of 42 floats
+            Chassis vz at the start and at the end [m/s], the signed internal-step
+            chassis acceleration of largest magnitude [m/s2], the sums over the internal
+            steps of the front, middle and rear drive torques [N.m], then (x, y, vx, vy,
+            angle, spin) of every body after the step (pymunk axes and signs).
+        """
         get_pos, get_vel = lib.cpBodyGetPosition, lib.cpBodyGetVelocity
         get_spin = lib.cpBodyGetAngularVelocity
         set_force, set_torque = lib.cpBodySetForce, lib.cpBodySetTorque
@@ -392,11 +430,16 @@ class PlanarRover:
             if not abs(accel) <= abs(peak):
                 peak = accel
             vc = vc_new
-        summary = StepSummary(az_mean=(vc - vc_start) / h, az_peak=peak,
-                              torque_mean=[sum_front / n, sum_middle / n, sum_rear / n])
-        self._read_state()
-        self._check_bounds(summary)
-        return summary
+        return ([vc_start, vc, peak, sum_front, sum_middle, sum_rear]
+                + [value for body in self._read_state() for value in body])
+
+    def _native_substeps(self, loads, omega_ref, dt, n):
+        """:meth:`_python_substeps` by the compiled loop (rover_substeps.c)."""
+        integrals = [c.integral for c in self.controllers]
+        out = self._native.run(loads, integrals, omega_ref, dt, n)
+        for controller, integral in zip(self.controllers, integrals):
+            controller.integral = integral
+        return out
 
     def stable_step(self, loads):
         """Largest internal step for which the explicit velocity terms of the wheel loads
@@ -432,14 +475,14 @@ class PlanarRover:
 
     # -- state ---------------------------------------------------------------------
     def _read_state(self):
-        """Read (x, z, vx, vz, angle, spin) of every body (pymunk axes and signs)."""
+        """(x, z, vx, vz, angle, spin) of every body (pymunk axes and signs)."""
         get_pos, get_vel = lib.cpBodyGetPosition, lib.cpBodyGetVelocity
         get_angle, get_spin = lib.cpBodyGetAngle, lib.cpBodyGetAngularVelocity
         state = []
         for b in self._body_ptr:
             p, v = get_pos(b), get_vel(b)
             state.append((p.x, p.y, v.x, v.y, get_angle(b), get_spin(b)))
-        self._state = state
+        return state
 
     def wheel_state(self, i):
         """(x [m], z [m], vx [m/s], vz [m/s], omega [rad/s], angle [rad]) of wheel i

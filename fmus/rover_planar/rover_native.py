@@ -1,0 +1,116 @@
+"""The compiled internal-step loop (rover_substeps.c) and how it is found.
+
+The build (cosim/build.py) compiles ``rover_substeps.c`` into ``rover_substeps.so`` next
+to this module: inside the FMU at ``resources/rover_planar/`` (linux64), in the source
+tree in place. Where the library is missing or cannot be loaded (another platform, a
+source tree that was never built), :class:`~rover_planar.multibody.PlanarRover` runs the
+same loop in Python; the two agree bit for bit (tests/test_rover_planar_native.py), so
+which one ran changes the speed, never the numbers.
+"""
+import ctypes
+from pathlib import Path
+
+from pymunk._chipmunk_cffi import ffi, lib
+
+#: The compiled loop, next to this module.
+LIBRARY = Path(__file__).with_name("rover_substeps.so")
+#: Chipmunk functions the loop calls, in the order of Core's fields.
+CHIPMUNK_FUNCTIONS = ("cpSpaceStep", "cpBodyGetPosition", "cpBodyGetVelocity",
+                      "cpBodyGetAngle", "cpBodyGetAngularVelocity", "cpBodySetForce",
+                      "cpBodySetTorque")
+#: Length of the loop's output: 6 summary values, then 6 state values of 6 bodies.
+OUT_SIZE = 6 + 6 * 6
+
+
+class Core(ctypes.Structure):
+    """Mirror of the C struct ``Core`` in rover_substeps.c."""
+    _fields_ = ([(name, ctypes.c_void_p) for name in CHIPMUNK_FUNCTIONS]
+                + [("space", ctypes.c_void_p), ("body", ctypes.c_void_p * 6)]
+                + [(name, ctypes.c_double) for name in ("kp", "ki", "torque_max", "inertia")])
+
+
+def _address(cdata):
+    return int(ffi.cast("uintptr_t", cdata))
+
+
+def load_library(path=LIBRARY):
+    """The compiled loop's ``rover_substeps`` function, or None where it cannot be loaded.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The shared library.
+
+    Returns
+    -------
+    ctypes function or None
+    """
+    try:
+        library = ctypes.CDLL(str(path))
+    except OSError:
+        return None
+    function = library.rover_substeps
+    double_p = ctypes.POINTER(ctypes.c_double)
+    function.argtypes = [ctypes.POINTER(Core), double_p, double_p, ctypes.c_double,
+                         ctypes.c_double, ctypes.c_long, double_p]
+    function.restype = None
+    return function
+
+
+class NativeSubsteps:
+    """The compiled loop bound to one pymunk space.
+
+    Parameters
+    ----------
+    function : ctypes function
+        From :func:`load_library`.
+    space_ptr : cffi cdata
+        The space's ``cpSpace*`` (pymunk ``Space._space``).
+    body_ptrs : sequence of 6 cffi cdata
+        ``cpBody*`` of chassis, rocker, bogie, wheel 1, wheel 2, wheel 3.
+    motor : rover_planar.drive.WheelSpeedPI
+        The settings shared by the three wheel motors (kp, ki, torque_max, inertia).
+    """
+
+    def __init__(self, function, space_ptr, body_ptrs, motor):
+        core = Core(*(_address(ffi.addressof(lib, name)) for name in CHIPMUNK_FUNCTIONS))
+        core.space = _address(space_ptr)
+        core.body[:] = [_address(b) for b in body_ptrs]
+        core.kp, core.ki = motor.kp, motor.ki
+        core.torque_max, core.inertia = motor.torque_max, motor.inertia
+        self._core = core
+        self._space_ptr, self._body_ptrs = space_ptr, tuple(body_ptrs)  # keep them alive
+        self._function = function
+        self._loads = (ctypes.c_double * 45)()
+        self._integral = (ctypes.c_double * 3)()
+        self._out = (ctypes.c_double * OUT_SIZE)()
+
+    def run(self, loads, integrals, omega_ref, dt, n):
+        """Run n internal steps.
+
+        Parameters
+        ----------
+        loads : sequence of 3 sequences of 15 floats
+            As in PlanarRover.advance.
+        integrals : list of 3 floats
+            The motors' integrals [N.m]; updated in place.
+        omega_ref : float
+            Spin-rate reference of every motor [rad/s].
+        dt : float
+            Internal step [s].
+        n : int
+            Number of internal steps.
+
+        Returns
+        -------
+        list of 42 floats
+            Chassis vz at the start and the end [m/s], peak internal-step acceleration
+            [m/s2], sums of the three drive torques [N.m], then (x, y, vx, vy, angle,
+            spin) of the six bodies (pymunk axes and signs).
+        """
+        buffer = self._loads
+        buffer[0:15], buffer[15:30], buffer[30:45] = loads
+        self._integral[:] = integrals
+        self._function(self._core, buffer, self._integral, omega_ref, dt, n, self._out)
+        integrals[:] = self._integral
+        return self._out[:]

@@ -1,0 +1,139 @@
+/*
+ * The internal steps of one RoverPlanar communication step, compiled.
+ *
+ * The same loop as rover_planar.multibody.PlanarRover._python_substeps, operation for
+ * operation and in the same order, so that the two give bit-identical results (tested:
+ * tests/test_rover_planar_native.py). The physics and its sources are documented there
+ * and in rover_planar.wheel_load.linearized_wheel_load (the contract's first-order
+ * expansion of the wheel load) and rover_planar.drive.WheelSpeedPI.step (the PI motor
+ * integrated implicitly with the wheel's spin under the soil moment); this file adds
+ * nothing to them. Build: cosim/build.py, with -ffp-contract=off so that no multiply-add
+ * is fused (Python rounds every product).
+ *
+ * Chipmunk is called through the function pointers pymunk's cffi module exports
+ * (ffi.addressof(lib, name)), so this library links against nothing: it runs the very
+ * Chipmunk build pymunk loaded.
+ */
+#include <math.h>
+
+typedef struct { double x, y; } Vect;
+typedef struct cpSpace cpSpace;
+typedef struct cpBody cpBody;
+
+/* Mirrors rover_planar.rover_native.Core (ctypes). Bodies: chassis, rocker, bogie,
+ * wheel 1, wheel 2, wheel 3. */
+typedef struct {
+    void (*space_step)(cpSpace*, double);
+    Vect (*get_position)(cpBody*);
+    Vect (*get_velocity)(cpBody*);
+    double (*get_angle)(cpBody*);
+    double (*get_spin)(cpBody*);
+    void (*set_force)(cpBody*, Vect);
+    void (*set_torque)(cpBody*, double);
+    cpSpace* space;
+    cpBody* body[6];
+    double kp, ki, torque_max, inertia;   /* the wheel motors' WheelSpeedPI */
+} Core;
+
+enum { LOAD_SIZE = 15 };
+
+/* rover_planar.wheel_load.linearized_wheel_load; returns my_omega, writes fx, fz, my */
+static double wheel_load(const double* L, double dz, double dvx, double dvz, double domega,
+                         double* fx, double* fz, double* my) {
+    double f = L[1] - L[3] * dz - L[4] * dvz + L[9] * dvx + L[10] * domega;
+    if (f <= 0.0 && 0.0 <= L[1]) {
+        *fx = 0.0; *fz = 0.0; *my = 0.0;
+        return 0.0;
+    }
+    *fx = L[0] + L[5] * dz + L[6] * dvx + L[7] * dvz + L[8] * domega;
+    *fz = f;
+    *my = L[2] + L[11] * dz + L[12] * dvx + L[13] * dvz + L[14] * domega;
+    return L[14];
+}
+
+/* rover_planar.drive.WheelSpeedPI.step; returns the torque, updates *integral and *moment */
+static double motor(const Core* c, double* integral_state, double omega_ref, double omega,
+                    double* moment, double slope, double dt) {
+    double error = omega_ref - omega;
+    double limit = c->torque_max;
+    double integral = *integral_state + c->ki * error * dt;
+    if (integral > limit) integral = limit;
+    else if (integral < -limit) integral = -limit;
+    double damped = slope < 0.0 ? slope * dt : 0.0;
+    double inertia = c->inertia - damped;
+    double a = c->kp * dt / inertia;
+    double u = (c->kp * error - a * *moment + integral) / (1.0 + a);
+    if (u > limit) {
+        if (error > 0.0) integral = *integral_state;
+        u = limit;
+    } else if (u < -limit) {
+        if (error < 0.0) integral = *integral_state;
+        u = -limit;
+    }
+    *integral_state = integral;
+    *moment = *moment + damped * (u + *moment) / inertia;
+    return u;
+}
+
+/*
+ * n internal steps of dt under the 3 x 15 load values (wheel order front, middle, rear).
+ * integral[3]: the motors' integrals, updated. out[0..5]: chassis vz at the start and at
+ * the end, the signed internal-step acceleration of largest magnitude, and the sums of
+ * the three drive torques; out[6 + 6 k ...]: x, y, vx, vy, angle, spin of body k after
+ * the step (pymunk axes and signs).
+ */
+void rover_substeps(const Core* c, const double* loads, double* integral, double omega_ref,
+                    double dt, long n, double* out) {
+    cpBody* chassis = c->body[0];
+    cpBody* carrier[2] = {c->body[1], c->body[2]};
+    static const int slot[3] = {0, 1, 1};
+    double z0[3], vx0[3], vz0[3], spin0[3];
+    for (int i = 0; i < 3; ++i) {
+        cpBody* w = c->body[3 + i];
+        Vect v = c->get_velocity(w);
+        z0[i] = c->get_position(w).y;
+        vx0[i] = v.x;
+        vz0[i] = v.y;
+        spin0[i] = c->get_spin(w);
+    }
+    double vc_start = c->get_velocity(chassis).y, vc = vc_start;
+    double peak = 0.0, sum[3] = {0.0, 0.0, 0.0};
+    for (long step = 0; step < n; ++step) {
+        double link_spin[2] = {c->get_spin(carrier[0]), c->get_spin(carrier[1])};
+        double tau[3];
+        for (int i = 0; i < 3; ++i) {
+            cpBody* w = c->body[3 + i];
+            Vect v = c->get_velocity(w);
+            double spin = c->get_spin(w);
+            double fx, fz, my;
+            double slope = wheel_load(loads + LOAD_SIZE * i,
+                                      c->get_position(w).y + v.y * dt - z0[i],
+                                      v.x - vx0[i], v.y - vz0[i], spin0[i] - spin,
+                                      &fx, &fz, &my);
+            tau[i] = motor(c, &integral[i], omega_ref, link_spin[slot[i]] - spin, &my,
+                           slope, dt);
+            Vect force = {fx, fz};
+            c->set_force(w, force);
+            c->set_torque(w, -(my + tau[i]));
+        }
+        c->set_torque(carrier[0], tau[0]);
+        c->set_torque(carrier[1], tau[1] + tau[2]);
+        for (int i = 0; i < 3; ++i) sum[i] += tau[i];
+        c->space_step(c->space, dt);
+        double vc_new = c->get_velocity(chassis).y;
+        double accel = (vc_new - vc) / dt;
+        if (!(fabs(accel) <= fabs(peak))) peak = accel;
+        vc = vc_new;
+    }
+    out[0] = vc_start;
+    out[1] = vc;
+    out[2] = peak;
+    for (int i = 0; i < 3; ++i) out[3 + i] = sum[i];
+    for (int k = 0; k < 6; ++k) {
+        Vect p = c->get_position(c->body[k]), v = c->get_velocity(c->body[k]);
+        double* s = out + 6 + 6 * k;
+        s[0] = p.x; s[1] = p.y; s[2] = v.x; s[3] = v.y;
+        s[4] = c->get_angle(c->body[k]);
+        s[5] = c->get_spin(c->body[k]);
+    }
+}
