@@ -11,13 +11,13 @@ are the full factorial of the levels.
 
     [fixed]                       # values shared by every run
     length = 10.0                 # m
-    "rover.internal_step" = 0.0005
+    "rover.step.internal" = 0.0005
 
     [factors]                     # the full factorial, in the order written: last varies fastest
     surface = ["smooth_mare", "rough_mare", "rough_upland"]
     speed = [100.0, 200.0]        # m/h
     seed = { first = 1, last = 8 } # an inclusive integer range
-    "wheels.soil.cohesion" = [100.0, 170.0]
+    "wheels.soil.c" = [100.0, 170.0]
 
 Names are the fields of ``cosim.master.Case`` (surface, speed [m/h], length [m], seed,
 step [s], soil) or ``INSTANCE.VARIABLE`` for any FMU parameter, INSTANCE being terrain,

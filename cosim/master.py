@@ -40,6 +40,22 @@ from cosim.fmi_host import FmuCallError, FmuInstance
 SURFACES = {"flat": 0, "smooth_mare": 1, "rough_mare": 2, "rough_upland": 3,
             "obstacle_two_side": 4, "obstacle_one_side": 5, "landing_area": 6}
 
+#: Default communication step [s]: halving it changes the peak and RMS centroid
+#: acceleration by 1.4 % and 0.9 % on the default case (tests/test_coupling_convergence.py;
+#: docs/results.md, "Communication step", has every surface).
+DEFAULT_STEP = 0.02
+#: Surfaces whose default step is shorter. obstacle_one_side: on its 40 deg ramp the
+#: wheel's slip responds so steeply to its speed that the coupling (the load's
+#: linearization held over a step) oscillates from about 0.015 s on; 0.01 s is stable
+#: and converged (halving it: peak +1 %, RMS -0.2 %).
+SURFACE_STEPS = {"obstacle_one_side": 0.01}
+
+
+def default_step(surface):
+    """Default communication step of a surface [s] (DEFAULT_STEP, SURFACE_STEPS)."""
+    return SURFACE_STEPS.get(surface, DEFAULT_STEP)
+
+
 WHEELS = (1, 2, 3)
 INSTANCES = {"terrain": "TerrainProfile", "wheel1": "WheelSoil", "wheel2": "WheelSoil",
              "wheel3": "WheelSoil", "rover": "RoverPlanar"}
@@ -93,8 +109,8 @@ class Case:
         Length of the rough section [m].
     seed : int
         Terrain seed.
-    step : float
-        Communication step [s].
+    step : float or None
+        Communication step [s]; None (default): the surface's default_step.
     soil : str or None
         Named soil set of WheelSoil (None: the FMU's default).
     settings : dict
@@ -105,9 +121,13 @@ class Case:
     speed: float = 200.0
     length: float = 10.0
     seed: int = 1
-    step: float = 0.01
+    step: float | None = None
     soil: str | None = None
     settings: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        if self.step is None:
+            self.step = default_step(self.surface)
 
     def parameters(self, soil_codes):
         """{instance: {variable: value}} of this case."""
@@ -176,10 +196,11 @@ class _FmiHandle:
         n = len(refs)
         vr = (c_uint * n)(*refs)
         values = (c_double * n)()
+        view = np.frombuffer(values, dtype=float)
         set_real = self._raw("SetReal")
 
         def set_values(new):
-            values[:] = new
+            view[:] = new
             set_real(vr, n, values)
         return set_values
 
@@ -257,8 +278,7 @@ class _DirectHandle:
         names = list(names)
 
         def set_values(new):
-            for n, v in zip(names, new):
-                values[n] = float(v)
+            values.update(zip(names, map(float, new)))
         return set_values
 
     def getter(self, names):
@@ -362,22 +382,33 @@ def _run(case, handles, params, progress, max_time):
     wheels = [handles[f"wheel{i}"] for i in WHEELS]
     h = case.step
 
-    # setters and getters, created once
-    rover_state = rover.getter(ROVER_QUERY + ROVER_WHEEL)
-    rover_record = rover.getter(ROVER_RECORD)
+    # setters and getters, created once; the rover's outputs in one call: first those
+    # recorded as they come (ROVER_RECORD, ROVER_QUERY), then the wheel states
+    rover_outputs = rover.getter(ROVER_RECORD + ROVER_QUERY + ROVER_WHEEL)
+    n_direct = len(ROVER_RECORD) + len(ROVER_QUERY)
+    query = slice(len(ROVER_RECORD), n_direct)
+    wheel_state = [slice(n_direct + 6 * j, n_direct + 6 * j + 6) for j in range(3)]
+    recorded_state = np.array([n_direct + 6 * j + WHEEL_STATE.index(s)
+                               for j in range(3) for s in ("z", "vx", "omega")])
     rover_forces = rover.setter(ROVER_INPUTS)
     terrain_query = terrain.setter(tuple(f"x[{i}]" for i in WHEELS))
     terrain_ground = terrain.getter(TERRAIN_OUT)
     wheel_inputs = [w.setter(tuple(f"wheel.{s}" for s in WHEEL_STATE)
                              + ("ground.height", "ground.slope")) for w in wheels]
     wheel_outputs = [w.getter(WHEEL_RECORD) for w in wheels]
-    steppers = {name: handle.stepper() for name, handle in handles.items()}
+    terrain_step = terrain.stepper()
+    wheel_steps = [w.stepper() for w in wheels]
+    rover_step = rover.stepper()
     nf = len(WHEEL_FORCES)
+    forces = np.empty(3 * nf)
+    inputs = [np.empty(8) for _ in wheels]
 
-    def wheel_inputs_from(state, ground):
-        for j, setter in enumerate(wheel_inputs):
-            base = 3 + 6 * j
-            setter(list(state[base:base + 6]) + [ground[j], ground[3 + j]])
+    def ground_to_wheels(state, ground):
+        for j, (setter, values) in enumerate(zip(wheel_inputs, inputs)):
+            values[:6] = state[wheel_state[j]]
+            values[6] = ground[j]
+            values[7] = ground[3 + j]
+            setter(values)
 
     # initialization: parameters, then rover -> terrain -> wheels in initialization mode
     params["rover"].setdefault("speed_command", case.speed * MPH)
@@ -385,15 +416,13 @@ def _run(case, handles, params, progress, max_time):
         for name, handle in handles.items():
             handle.enter(params[name])
         rover.exit()
-        state = np.array(rover_state())
-        terrain_query(state[:3])
+        state = np.asarray(rover_outputs())
+        terrain_query(state[query])
         terrain.exit()
-        ground = np.array(terrain_ground())
-        wheel_inputs_from(state, ground)
-        forces = []
-        for w, get in zip(wheels, wheel_outputs):
+        ground_to_wheels(state, np.asarray(terrain_ground()))
+        for j, (w, get) in enumerate(zip(wheels, wheel_outputs)):
             w.exit()
-            forces.extend(get()[:nf])
+            forces[nf * j:nf * (j + 1)] = get()[:nf]
         rover_forces(forces)
     except FmuCallError as exc:
         raise ValueError(f"{exc.instance} rejected its parameters: "
@@ -401,54 +430,48 @@ def _run(case, handles, params, progress, max_time):
 
     run_in, length = (float(v) for v in terrain.getter(("run_in", "length"))())
     start, end = run_in, run_in + length
+    rear_x = query.start + 2
     if max_time is None:
-        max_time = 1.5 * (end - float(state[2])) / (case.speed * MPH) + 10.0
+        max_time = 1.5 * (end - float(state[rear_x])) / (case.speed * MPH) + 10.0
     n_max = int(math.ceil(max_time / h))
     columns = record_columns()
     data = np.empty((n_max + 1, len(columns)))
-    n_rover = len(ROVER_RECORD)
+    n_wheel = len(WHEEL_RECORD)
+    c_state = 1 + n_direct                 # columns: rover, recorded wheel states,
+    c_ground = c_state + len(recorded_state)   # terrain, then the three wheels
+    c_wheels = [c_ground + 6 + n_wheel * j for j in range(3)]
     rows = 0
     k = 0
-    complete = True
     try:
         for k in range(n_max + 1):
             t = k * h
             row = data[k]
             row[0] = t
-            row[1:1 + n_rover] = rover_record()
-            row[1 + n_rover:4 + n_rover] = state[:3]
-            col = 4 + n_rover
+            state = np.asarray(rover_outputs())
+            row[1:c_state] = state[:n_direct]
+            row[c_state:c_ground] = state[recorded_state]
+            terrain_query(state[query])
+            terrain_step(t, h)
+            ground = np.asarray(terrain_ground())
+            row[c_ground:c_ground + 6] = ground
+            ground_to_wheels(state, ground)
             for j in range(3):
-                base = 3 + 6 * j
-                row[col:col + 3] = (state[base + 1], state[base + 2], state[base + 4])
-                col += 3
-            terrain_query(state[:3])
-            steppers["terrain"](t, h)
-            ground = terrain_ground()
-            row[col:col + 6] = ground
-            col += 6
-            wheel_inputs_from(state, ground)
-            forces = []
-            for j, w in enumerate(wheels):
-                steppers[f"wheel{j + 1}"](t, h)
+                wheel_steps[j](t, h)
                 out = wheel_outputs[j]()
-                row[col:col + len(WHEEL_RECORD)] = out
-                col += len(WHEEL_RECORD)
-                forces.extend(out[:nf])
+                row[c_wheels[j]:c_wheels[j] + n_wheel] = out
+                forces[nf * j:nf * (j + 1)] = out[:nf]
             rows = k + 1
-            if state[2] > end or k == n_max:
+            if state[rear_x] > end or k == n_max:
                 break
             rover_forces(forces)
-            steppers["rover"](t, h)
-            state = np.array(rover_state())
+            rover_step(t, h)
             if progress is not None:
                 progress(k + 1, n_max)
     except FmuCallError as exc:
-        complete = False
-        result = Result(case, columns, data[:rows].copy(), start, end, complete)
+        result = Result(case, columns, data[:rows].copy(), start, end, False)
         raise SimulationFailed(f"{exc.instance} failed at t = {k * h:.3f} s in {exc.call}: "
                                f"{'; '.join(exc.messages) or 'no log message'}", result) from None
-    return Result(case, columns, data[:rows].copy(), start, end, complete)
+    return Result(case, columns, data[:rows].copy(), start, end, True)
 
 
 def soil_codes():

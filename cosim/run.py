@@ -25,7 +25,7 @@ def parse_setting(text):
     instance, dot, variable = target.partition(".")
     if not sep or not dot or not instance or not variable:
         raise ValueError(f"--set {text!r}: expected INSTANCE.VARIABLE=VALUE, e.g. "
-                         "rover.internal_step=0.0005")
+                         "rover.step.internal=0.0005")
     try:
         number = float(value)
     except ValueError:
@@ -45,8 +45,10 @@ def build_parser():
     parser.add_argument("--length", type=float, default=10.0,
                         help="length of the rough section in m (default 10, as in the paper)")
     parser.add_argument("--seed", type=int, default=1, help="terrain seed (default 1)")
-    parser.add_argument("--step", type=float, default=0.01,
-                        help="communication step in s (default 0.01)")
+    steps = ", ".join(f"{v:g} s on {k}" for k, v in master.SURFACE_STEPS.items())
+    parser.add_argument("--step", type=float, default=None,
+                        help=f"communication step in s (default {master.DEFAULT_STEP:g} s; "
+                             f"{steps}: see docs/results.md)")
     parser.add_argument("--soil", default=None,
                         help="soil set of the wheel_soil FMUs (default: the FMU's, lrv_medium)")
     parser.add_argument("--set", dest="settings", action="append", default=[],

@@ -1,5 +1,5 @@
 """Acceptance of the coupled system through master.simulate: at the default
-communication step (10 ms) a flat run is stable over the full 10 m and holds the
+communication step (20 ms; 10 ms on the one-sided obstacle) a flat run is stable over the full 10 m and holds the
 commanded vehicle speed, and halving the step changes the centroid acceleration's peak
 and RMS by less than 5 % (docs/architecture.md, "Why the soil force's linearization
 crosses the interface"; fmus/rover_planar/readme.md, "Drive and speed control").
@@ -43,30 +43,47 @@ def test_wheel_spin_control_alone_runs_slow_by_the_slip():
     assert mean < 0.97 * V_200
 
 
-def test_halving_the_step_changes_peak_and_rms_acceleration_by_less_than_5_percent():
-    """Rough mare, 3 m (62 s after start-up: 36 vane passages of each wheel and the
-    terrain's roughness), in process (the FMI layer changes nothing: tests/test_master.py
-    compares the two backends)."""
-    figures = {}
-    for step in (0.01, 0.005):
-        case = master.Case(surface="rough_mare", length=3.0, step=step)
-        result = master.simulate(case, master.DirectBackend())
+def halving_figures(surface, length):
+    """((peak, RMS) at the surface's default step, (peak, RMS) at half of it), in process
+    (the FMI layer changes nothing: tests/test_master.py compares the two backends)."""
+    step = master.default_step(surface)
+    figures = []
+    for h in (step, 0.5 * step):
+        result = master.simulate(master.Case(surface=surface, length=length, step=h),
+                                 master.DirectBackend())
         assert result.complete
-        figures[step] = az_figures(result)
-    (peak, rms), (peak_half, rms_half) = figures[0.01], figures[0.005]
+        figures.append(az_figures(result))
+    return figures
+
+
+def test_halving_the_default_step_changes_peak_and_rms_acceleration_by_less_than_5_percent():
+    """Rough mare (the default case), 3 m (62 s after start-up: 36 vane passages of each
+    wheel and the terrain's roughness)."""
+    assert master.Case().step == master.DEFAULT_STEP == 0.02
+    (peak, rms), (peak_half, rms_half) = halving_figures("rough_mare", 3.0)
     assert peak_half == pytest.approx(peak, rel=0.05)
     assert rms_half == pytest.approx(rms, rel=0.05)
     assert rms > 0.01   # there is something to compare (m/s2)
 
 
+def test_one_sided_obstacle_converges_at_its_shorter_default_step():
+    """The 150 mm, 40 deg ramp (the whole obstacle within 2 m): 10 ms, half of the
+    general default (master.SURFACE_STEPS says why)."""
+    assert master.Case(surface="obstacle_one_side").step == 0.01
+    (peak, rms), (peak_half, rms_half) = halving_figures("obstacle_one_side", 2.0)
+    assert peak_half == pytest.approx(peak, rel=0.05)
+    assert rms_half == pytest.approx(rms, rel=0.05)
+    assert peak > 1.0   # the obstacle is in the window: 0.4 m/s2 without it
+
+
 @pytest.fixture(scope="module")
 def flat_fmi():
-    """The default case on flat ground, through the built FMUs: 10 m at 200 m/h, 10 ms."""
+    """The default case on flat ground, through the built FMUs: 10 m at 200 m/h, 20 ms."""
     return master.simulate(master.Case(surface="flat"), master.FmiBackend())
 
 
 def test_flat_run_at_the_default_step_is_stable_over_the_full_length(flat_fmi):
-    assert flat_fmi.case.step == 0.01 and flat_fmi.case.length == 10.0
+    assert flat_fmi.case.step == master.DEFAULT_STEP and flat_fmi.case.length == 10.0
     assert flat_fmi.complete
     assert flat_fmi["rover.query[3].x"][-1] > flat_fmi.profile_end   # the rear wheel is past
     # the failure this guards against: wheel spin and Fx alternating from step to step

@@ -95,3 +95,15 @@ def test_requiring_a_missing_library_is_an_error_naming_it(monkeypatch, python_o
     with pytest.raises(ValueError, match="rover_substeps.so.*python -m cosim.build"):
         multibody.PlanarRover(rover.linkage, rover.masses, multibody.Drive(50.0, 250.0, 10.0),
                               1.62, 1.0, 2e-3, 10, 0.0, 0.15, native=True)
+
+
+def test_compiled_bound_figures_equal_the_python_ones():
+    """Largest speed, spin rate and joint gap, which the blow-up bounds are checked on
+    (math.hypot and C's hypot may round differently in the last bit)."""
+    model = make_rover(**{"differential.ratio": 0.5})
+    drive(model, StandInGround(traction=300.0), 1.0, heights=bumpy, speed=lambda t: 0.2)
+    rover = model.rover
+    assert rover.native
+    compiled_figures = list(rover._native._out[42:45])
+    assert compiled_figures == pytest.approx(rover.bound_figures(rover._state), rel=1e-14)
+    assert min(compiled_figures) > 0.0

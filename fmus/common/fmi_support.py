@@ -57,6 +57,7 @@ class LunarSlave(Fmi2Slave):
         self._values = {}
         self.meta = {}
         self._names_by_ref = []  # value reference -> name
+        self._names_cache = {}  # (kind, value references) -> names
         self._real_refs = set()
         self._int_refs = set()
         self._inputs = []
@@ -112,10 +113,15 @@ class LunarSlave(Fmi2Slave):
 
     # -- fast value access for the FMI layer (pythonfmu calls these) -----------------
     def _names(self, refs, allowed, kind):
-        """Names of ``refs``; logs an error and returns None for a wrong reference."""
+        """Names of ``refs``; logs an error and returns None for a wrong reference.
+        (A master asks for the same references at every step: the answer is cached.)"""
+        key = (kind, tuple(refs))
+        names = self._names_cache.get(key)
+        if names is not None:
+            return names
         if allowed.issuperset(refs):
-            names = self._names_by_ref
-            return [names[r] for r in refs]
+            names = self._names_cache[key] = [self._names_by_ref[r] for r in refs]
+            return names
         self.log(f"value references {sorted(set(refs) - allowed)} are not {kind} variables",
                  Fmi2Status.error)
         return None

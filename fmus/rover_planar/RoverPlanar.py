@@ -124,9 +124,13 @@ class RoverPlanar(LunarSlave):
         # one C-level getter per wheel for its 15 load inputs (read every step)
         self._load_getters = [itemgetter(*(f"wheel[{i}].{key}" for key, *_ in LOAD_INPUTS))
                               for i in WHEEL_IDS]
-        self._wheel_names = [(f"query[{i}].x",)
-                             + tuple(f"wheel[{i}].{key}" for key, *_ in WHEEL_OUTPUTS)
-                             + (f"motor[{i}].torque",) for i in WHEEL_IDS]
+        # the outputs _publish sets, in its order
+        self._published = [name for i in WHEEL_IDS
+                           for name in ((f"query[{i}].x",)
+                                        + tuple(f"wheel[{i}].{key}" for key, *_ in WHEEL_OUTPUTS)
+                                        + (f"motor[{i}].torque",))]
+        self._published += ["chassis.x", "chassis.z", "chassis.vx", "chassis.pitch",
+                            "chassis.az", "chassis.az_peak", "rocker.angle", "bogie.angle"]
         self.rover = None
         self._blow_up = None
 
@@ -166,18 +170,10 @@ class RoverPlanar(LunarSlave):
 
     def _publish(self, az, az_peak, torques):
         rover = self.rover
-        for k, names in enumerate(self._wheel_names):
-            query, *state_names, torque = names
+        values = []
+        for k in range(len(WHEEL_IDS)):
             state = rover.wheel_state(k)
-            self[query] = state[0]
-            for name, value in zip(state_names, state):
-                self[name] = value
-            self[torque] = torques[k]
+            values += (state[0],) + state + (torques[k],)
         x, z, vx, _, pitch = rover.chassis_state()
-        self["chassis.x"] = x
-        self["chassis.z"] = z
-        self["chassis.vx"] = vx
-        self["chassis.pitch"] = pitch
-        self["chassis.az"] = az
-        self["chassis.az_peak"] = az_peak
-        self["rocker.angle"], self["bogie.angle"] = rover.link_angles()
+        values += (x, z, vx, pitch, az, az_peak) + rover.link_angles()
+        self._values.update(zip(self._published, values))

@@ -268,7 +268,8 @@ class PlanarRover:
         self.native = function is not None
         if self.native:
             self._native = rover_native.NativeSubsteps(function, self._space_ptr,
-                                                       self._body_ptr, self.controllers[0])
+                                                       self._body_ptr, self.controllers[0],
+                                                       self._joint_index)
             self._substeps = self._native_substeps
         else:
             self._substeps = self._python_substeps
@@ -358,14 +359,14 @@ class PlanarRover:
         if self.speed_loop is None:
             omega_ref = speed_command / self.radius
         else:  # sampled at the communication point, held over the step
-            omega_ref = self.speed_loop.rim_speed(speed_command, self._state[0][2],
+            omega_ref = self.speed_loop.rim_speed(speed_command, self._state[2],
                                                   h) / self.radius
         out = self._substeps(loads, omega_ref, dt, n)
         vc_start, vc, peak, sum_front, sum_middle, sum_rear = out[:6]
-        self._state = [tuple(out[6 + 6 * k:12 + 6 * k]) for k in range(len(self.bodies))]
+        self._state = out[6:42]
         summary = StepSummary(az_mean=(vc - vc_start) / h, az_peak=peak,
                               torque_mean=[sum_front / n, sum_middle / n, sum_rear / n])
-        self._check_bounds(summary)
+        self._check_bounds(summary, *out[42:45])
         return summary
 
     def _python_substeps(self, loads, omega_ref, dt, n):
@@ -374,11 +375,12 @@ class PlanarRover:
 
         Returns
         -------
-        list of 42 floats
+        list of 45 floats
             Chassis vz at the start and at the end [m/s], the signed internal-step
             chassis acceleration of largest magnitude [m/s2], the sums over the internal
-            steps of the front, middle and rear drive torques [N.m], then (x, y, vx, vy,
-            angle, spin) of every body after the step (pymunk axes and signs).
+            steps of the front, middle and rear drive torques [N.m], (x, y, vx, vy,
+            angle, spin) of every body after the step (pymunk axes and signs), then
+            :meth:`bound_figures` of that state.
         """
         get_pos, get_vel = lib.cpBodyGetPosition, lib.cpBodyGetVelocity
         get_spin = lib.cpBodyGetAngularVelocity
@@ -430,8 +432,9 @@ class PlanarRover:
             if not abs(accel) <= abs(peak):
                 peak = accel
             vc = vc_new
-        return ([vc_start, vc, peak, sum_front, sum_middle, sum_rear]
-                + [value for body in self._read_state() for value in body])
+        state = self._read_state()
+        return [vc_start, vc, peak, sum_front, sum_middle, sum_rear] + state \
+            + self.bound_figures(state)
 
     def _native_substeps(self, loads, omega_ref, dt, n):
         """:meth:`_python_substeps` by the compiled loop (rover_substeps.c)."""
@@ -475,49 +478,96 @@ class PlanarRover:
 
     # -- state ---------------------------------------------------------------------
     def _read_state(self):
-        """(x, z, vx, vz, angle, spin) of every body (pymunk axes and signs)."""
+        """(x, z, vx, vz, angle, spin) of every body (pymunk axes and signs), one flat
+        list in the order of :attr:`bodies`."""
         get_pos, get_vel = lib.cpBodyGetPosition, lib.cpBodyGetVelocity
         get_angle, get_spin = lib.cpBodyGetAngle, lib.cpBodyGetAngularVelocity
         state = []
         for b in self._body_ptr:
             p, v = get_pos(b), get_vel(b)
-            state.append((p.x, p.y, v.x, v.y, get_angle(b), get_spin(b)))
+            state += (p.x, p.y, v.x, v.y, get_angle(b), get_spin(b))
         return state
+
+    def _body_state(self, k):
+        """(x, z, vx, vz, angle, spin) of body k (pymunk axes and signs)."""
+        return self._state[6 * k:6 * k + 6]
 
     def wheel_state(self, i):
         """(x [m], z [m], vx [m/s], vz [m/s], omega [rad/s], angle [rad]) of wheel i
         (0 front, 1 middle, 2 rear); omega and angle positive forward rolling."""
-        x, z, vx, vz, angle, spin = self._state[3 + i]
+        x, z, vx, vz, angle, spin = self._body_state(3 + i)
         return x, z, vx, vz, -spin, -angle
 
     def chassis_state(self):
         """(x [m], z [m], vx [m/s], vz [m/s], pitch [rad]) of the chassis centroid;
         pitch positive nose up."""
-        x, z, vx, vz, angle, _ = self._state[0]
+        x, z, vx, vz, angle, _ = self._body_state(0)
         return x, z, vx, vz, angle
 
     def link_angles(self):
         """(rocker angle relative to the chassis, bogie angle relative to the rocker)
         [rad], counter-clockwise (front end up) positive."""
-        chassis, rocker, bogie = (self._state[k][4] for k in (0, 1, 2))
+        chassis, rocker, bogie = self._state[4:18:6]
         return rocker - chassis, bogie - rocker
+
+    def bound_figures(self, state):
+        """The figures the blow-up bounds are checked on (the same computation as
+        bound_figures in rover_substeps.c).
+
+        Parameters
+        ----------
+        state : list of 36 floats
+            (x, z, vx, vz, angle, spin) of every body, as :meth:`_read_state` gives it.
+
+        Returns
+        -------
+        list of 3 floats
+            The largest body speed [m/s], the largest spin rate [rad/s] and the largest
+            separation of the two anchor points of any pin joint [m].
+        """
+        speed = spin = gap = 0.0
+        for k in range(len(self.bodies)):
+            v, w = math.hypot(state[6 * k + 2], state[6 * k + 3]), abs(state[6 * k + 5])
+            if v > speed:
+                speed = v
+            if w > spin:
+                spin = w
+        for a, b, (ax, az), (bx, bz) in self._joint_index:
+            xa, za, angle_a = state[6 * a], state[6 * a + 1], state[6 * a + 4]
+            xb, zb, angle_b = state[6 * b], state[6 * b + 1], state[6 * b + 4]
+            ca, sa = math.cos(angle_a), math.sin(angle_a)
+            cb, sb = math.cos(angle_b), math.sin(angle_b)
+            d = math.hypot(xa + ca * ax - sa * az - xb - cb * bx + sb * bz,
+                           za + sa * ax + ca * az - zb - sb * bx - cb * bz)
+            if d > gap:
+                gap = d
+        return [speed, spin, gap]
 
     def joint_gap(self):
         """Largest separation of the two anchor points of any pin joint [m]."""
-        state = self._state
-        frames = [(x, z, math.cos(angle), math.sin(angle)) for x, z, _, _, angle, _ in state]
-        gap = 0.0
-        for a, b, (ax, az), (bx, bz) in self._joint_index:
-            xa, za, ca, sa = frames[a]
-            xb, zb, cb, sb = frames[b]
-            gap = max(gap, math.hypot(xa + ca * ax - sa * az - xb - cb * bx + sb * bz,
-                                      za + sa * ax + ca * az - zb - sb * bx - cb * bz))
-        return gap
+        return self.bound_figures(self._state)[2]
 
-    def _check_bounds(self, summary):
+    def _check_bounds(self, summary, speed, spin, gap):
+        """BlowUp when the state after a step leaves the bounds (module docstring);
+        speed, spin and gap are :meth:`bound_figures` of that state."""
         spin_limit = SPEED_LIMIT / self.radius
+        # a sum of finite values is finite unless it overflows (then _check_bodies finds
+        # no culprit but the speed test does); _check_bodies names the body
+        if not (math.isfinite(sum(self._state)) and speed <= SPEED_LIMIT
+                and spin <= spin_limit):
+            self._check_bodies(spin_limit)
+        if not (abs(summary.az_peak) <= ACCEL_LIMIT and math.isfinite(summary.az_mean)):
+            raise BlowUp(f"chassis vertical acceleration {summary.az_peak:.4g} m/s2 exceeds "
+                         f"the bound {ACCEL_LIMIT:.4g} m/s2 (100 g)")
+        if not gap <= JOINT_GAP_LIMIT:
+            raise BlowUp(f"pin joint gap {gap:.4g} m exceeds the bound {JOINT_GAP_LIMIT:g} m "
+                         "(joint solver failure)")
+
+    def _check_bodies(self, spin_limit):
+        """BlowUp naming the first body whose state is non-finite or out of bounds."""
         isfinite = math.isfinite
-        for name, (x, z, vx, vz, angle, spin) in zip(BODY_NAMES, self._state):
+        for k, name in enumerate(BODY_NAMES):
+            x, z, vx, vz, angle, spin = self._body_state(k)
             speed = math.hypot(vx, vz)
             if not (isfinite(x) and isfinite(z) and isfinite(angle) and isfinite(speed)
                     and isfinite(spin)):
@@ -528,10 +578,3 @@ class PlanarRover:
             if abs(spin) > spin_limit:
                 raise BlowUp(f"{name} spin rate {abs(spin):.4g} rad/s exceeds the bound "
                              f"{spin_limit:.4g} rad/s")
-        if not (abs(summary.az_peak) <= ACCEL_LIMIT and isfinite(summary.az_mean)):
-            raise BlowUp(f"chassis vertical acceleration {summary.az_peak:.4g} m/s2 exceeds "
-                         f"the bound {ACCEL_LIMIT:.4g} m/s2 (100 g)")
-        gap = self.joint_gap()
-        if not gap <= JOINT_GAP_LIMIT:
-            raise BlowUp(f"pin joint gap {gap:.4g} m exceeds the bound {JOINT_GAP_LIMIT:g} m "
-                         "(joint solver failure)")

@@ -18,15 +18,18 @@ LIBRARY = Path(__file__).with_name("rover_substeps.so")
 CHIPMUNK_FUNCTIONS = ("cpSpaceStep", "cpBodyGetPosition", "cpBodyGetVelocity",
                       "cpBodyGetAngle", "cpBodyGetAngularVelocity", "cpBodySetForce",
                       "cpBodySetTorque")
-#: Length of the loop's output: 6 summary values, then 6 state values of 6 bodies.
-OUT_SIZE = 6 + 6 * 6
+#: Length of the loop's output: 6 summary values, 6 state values of 6 bodies, and the
+#: 3 bound figures (PlanarRover.bound_figures).
+OUT_SIZE = 6 + 6 * 6 + 3
 
 
 class Core(ctypes.Structure):
     """Mirror of the C struct ``Core`` in rover_substeps.c."""
     _fields_ = ([(name, ctypes.c_void_p) for name in CHIPMUNK_FUNCTIONS]
                 + [("space", ctypes.c_void_p), ("body", ctypes.c_void_p * 6)]
-                + [(name, ctypes.c_double) for name in ("kp", "ki", "torque_max", "inertia")])
+                + [(name, ctypes.c_double) for name in ("kp", "ki", "torque_max", "inertia")]
+                + [("joint_body", (ctypes.c_long * 2) * 5),
+                   ("joint_anchor", (ctypes.c_double * 4) * 5)])
 
 
 def _address(cdata):
@@ -70,14 +73,20 @@ class NativeSubsteps:
         ``cpBody*`` of chassis, rocker, bogie, wheel 1, wheel 2, wheel 3.
     motor : rover_planar.drive.WheelSpeedPI
         The settings shared by the three wheel motors (kp, ki, torque_max, inertia).
+    joints : sequence of 5 tuples
+        The pin joints as (body a, body b, (anchor x, z) on a, (anchor x, z) on b), body
+        indices in the order of ``body_ptrs`` (PlanarRover's joint index).
     """
 
-    def __init__(self, function, space_ptr, body_ptrs, motor):
+    def __init__(self, function, space_ptr, body_ptrs, motor, joints):
         core = Core(*(_address(ffi.addressof(lib, name)) for name in CHIPMUNK_FUNCTIONS))
         core.space = _address(space_ptr)
         core.body[:] = [_address(b) for b in body_ptrs]
         core.kp, core.ki = motor.kp, motor.ki
         core.torque_max, core.inertia = motor.torque_max, motor.inertia
+        for j, (a, b, anchor_a, anchor_b) in enumerate(joints):
+            core.joint_body[j][:] = (a, b)
+            core.joint_anchor[j][:] = anchor_a + anchor_b
         self._core = core
         self._space_ptr, self._body_ptrs = space_ptr, tuple(body_ptrs)  # keep them alive
         self._function = function
@@ -103,10 +112,10 @@ class NativeSubsteps:
 
         Returns
         -------
-        list of 42 floats
+        list of 45 floats
             Chassis vz at the start and the end [m/s], peak internal-step acceleration
-            [m/s2], sums of the three drive torques [N.m], then (x, y, vx, vy, angle,
-            spin) of the six bodies (pymunk axes and signs).
+            [m/s2], sums of the three drive torques [N.m], (x, y, vx, vy, angle, spin)
+            of the six bodies (pymunk axes and signs), then PlanarRover.bound_figures.
         """
         buffer = self._loads
         buffer[0:15], buffer[15:30], buffer[30:45] = loads

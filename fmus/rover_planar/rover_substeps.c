@@ -33,6 +33,9 @@ typedef struct {
     cpSpace* space;
     cpBody* body[6];
     double kp, ki, torque_max, inertia;   /* the wheel motors' WheelSpeedPI */
+    /* the pin joints: body a, body b, anchor on a (x, z), anchor on b (x, z) */
+    long joint_body[5][2];
+    double joint_anchor[5][4];
 } Core;
 
 enum { LOAD_SIZE = 15 };
@@ -75,12 +78,35 @@ static double motor(const Core* c, double* integral_state, double omega_ref, dou
     return u;
 }
 
+/* rover_planar.multibody.PlanarRover.bound_figures: the largest body speed, the largest
+ * spin rate and the largest pin-joint gap of the state s (6 values per body) */
+static void bound_figures(const Core* c, const double* s, double* figures) {
+    double speed = 0.0, spin = 0.0, gap = 0.0;
+    for (int k = 0; k < 6; ++k) {
+        double v = hypot(s[6 * k + 2], s[6 * k + 3]), w = fabs(s[6 * k + 5]);
+        if (v > speed) speed = v;
+        if (w > spin) spin = w;
+    }
+    for (int j = 0; j < 5; ++j) {
+        const double* pa = s + 6 * c->joint_body[j][0];
+        const double* pb = s + 6 * c->joint_body[j][1];
+        const double* q = c->joint_anchor[j];
+        double ca = cos(pa[4]), sa = sin(pa[4]), cb = cos(pb[4]), sb = sin(pb[4]);
+        double d = hypot(pa[0] + ca * q[0] - sa * q[1] - pb[0] - cb * q[2] + sb * q[3],
+                         pa[1] + sa * q[0] + ca * q[1] - pb[1] - sb * q[2] - cb * q[3]);
+        if (d > gap) gap = d;
+    }
+    figures[0] = speed;
+    figures[1] = spin;
+    figures[2] = gap;
+}
+
 /*
  * n internal steps of dt under the 3 x 15 load values (wheel order front, middle, rear).
  * integral[3]: the motors' integrals, updated. out[0..5]: chassis vz at the start and at
  * the end, the signed internal-step acceleration of largest magnitude, and the sums of
  * the three drive torques; out[6 + 6 k ...]: x, y, vx, vy, angle, spin of body k after
- * the step (pymunk axes and signs).
+ * the step (pymunk axes and signs); out[42..44]: bound_figures of that state.
  */
 void rover_substeps(const Core* c, const double* loads, double* integral, double omega_ref,
                     double dt, long n, double* out) {
@@ -136,4 +162,5 @@ void rover_substeps(const Core* c, const double* loads, double* integral, double
         s[4] = c->get_angle(c->body[k]);
         s[5] = c->get_spin(c->body[k]);
     }
+    bound_figures(c, out + 6, out + 42);
 }

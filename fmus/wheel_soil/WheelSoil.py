@@ -164,10 +164,10 @@ class WheelSoil(LunarSlave):
             raise DiscardStep(str(exc)) from None
 
     def _update(self):
-        state = [self[name] for name in MODEL_INPUTS]
+        values = self._values
+        state = [values[name] for name in MODEL_INPUTS]
         slope = state[-1]
         if not abs(slope) < 0.5 * math.pi:
             raise ValueError(f"input 'ground.slope' = {slope:g} rad is out of range: "
                              "must be in (-pi/2, pi/2)")
-        for name, value in zip(self._output_names, self.contact_model.evaluate(*state)):
-            self[name] = value
+        values.update(zip(self._output_names, self.contact_model.evaluate(*state)))
