@@ -28,7 +28,7 @@ product) and ``DirectBackend`` (the same FMU classes as plain Python objects, no
 layer: the baseline of the benchmark and a check that FMI changes nothing).
 """
 import math
-from ctypes import c_double, c_uint
+from ctypes import CFUNCTYPE, c_double, c_int, c_size_t, c_uint, c_void_p, cast
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -179,9 +179,12 @@ class _FmiHandle:
 
     def _raw(self, call):
         """The FMU's fmi2<call> with the component bound; raises FmuCallError when the
-        status is worse than warning."""
-        function = getattr(self.inst.fmu.dll, f"fmi2{call}")
-        component = self.inst.fmu.component
+        status is worse than warning. The arguments must be ctypes objects of the
+        function's parameter types: the function is called without ctypes' argument
+        conversion (fmpy's own function object is left as it is)."""
+        prototype = getattr(self.inst.fmu.dll, f"fmi2{call}")
+        function = CFUNCTYPE(prototype.restype)(cast(prototype, c_void_p).value)
+        component = c_void_p(self.inst.fmu.component)
         messages = self.inst.messages
 
         def invoke(*args):
@@ -191,12 +194,15 @@ class _FmiHandle:
                 raise FmuCallError(self.name, call, status, messages[first:])
         return invoke
 
-    def setter(self, names):
+    def _real_arrays(self, names):
+        """(value references, their count, a value buffer and its numpy view)."""
         refs = self.inst.refs(names)
         n = len(refs)
-        vr = (c_uint * n)(*refs)
         values = (c_double * n)()
-        view = np.frombuffer(values, dtype=float)
+        return (c_uint * n)(*refs), c_size_t(n), values, np.frombuffer(values, dtype=float)
+
+    def setter(self, names):
+        vr, n, values, view = self._real_arrays(names)
         set_real = self._raw("SetReal")
 
         def set_values(new):
@@ -205,11 +211,7 @@ class _FmiHandle:
         return set_values
 
     def getter(self, names):
-        refs = self.inst.refs(names)
-        n = len(refs)
-        vr = (c_uint * n)(*refs)
-        out = (c_double * n)()
-        view = np.frombuffer(out, dtype=float)
+        vr, n, out, view = self._real_arrays(names)
         get_real = self._raw("GetReal")
 
         def get_values():
@@ -231,9 +233,10 @@ class _FmiHandle:
 
     def stepper(self):
         do_step = self._raw("DoStep")
+        new_step = c_int(1)  # fmi2True: noSetFMUStatePriorToCurrentPoint
 
         def step(t, h):
-            do_step(t, h, 1)
+            do_step(c_double(t), c_double(h), new_step)
         return step
 
     def messages(self):

@@ -65,7 +65,7 @@ class LunarSlave(Fmi2Slave):
         self._failure = None
         self._initializing = False
         self._stale = False
-        self._bounded_inputs = None  # inputs with a min or max, listed at the first check
+        self._bounded_inputs = None  # (input, min, max) of the bounded ones, at the first check
         self._warned = set()
         # pythonfmu's binary passes a logger handle; in-process users do not.
         self.in_fmi = "logger" in kwargs
@@ -178,14 +178,20 @@ class LunarSlave(Fmi2Slave):
         """Check every input for finiteness and bounds (the detailed check, with its
         message, runs only when the fast test over all inputs fails)."""
         values = self._values
+        if self._bounded_inputs is None:
+            self._bounded_inputs = [
+                (n, -math.inf if m["min"] is None else m["min"],
+                 math.inf if m["max"] is None else m["max"])
+                for n, m in ((n, self.meta[n]) for n in self._inputs)
+                if m["min"] is not None or m["max"] is not None]
         # a sum of finite values is finite unless it overflows (then the detailed check passes)
-        ok = math.isfinite(sum([values[n] for n in self._inputs]))
-        if ok and self._bounded_inputs is None:
-            self._bounded_inputs = [n for n in self._inputs
-                                    if self.meta[n]["min"] is not None
-                                    or self.meta[n]["max"] is not None]
-        if not ok or self._bounded_inputs:
-            for name in self._inputs if not ok else self._bounded_inputs:
+        ok = math.isfinite(sum(map(values.__getitem__, self._inputs)))
+        for name, lo, hi in self._bounded_inputs if ok else ():
+            if not lo <= values[name] <= hi:
+                ok = False
+                break
+        if not ok:
+            for name in self._inputs:
                 self._check_range(name, "input")
 
     # -- reporting ----------------------------------------------------------
@@ -203,14 +209,14 @@ class LunarSlave(Fmi2Slave):
         else:
             raise FmuError(message)
 
-    def _guard(self, action):
-        """Run ``action``; map its exceptions to FMI statuses. Returns the
+    def _guard(self, action, *args):
+        """Run ``action(*args)``; map its exceptions to FMI statuses. Returns the
         do_step result: True (done) or False (discarded)."""
         if self._failure is not None:
             self._fail(f"instance is in the error state since an earlier call: {self._failure}")
             return True
         try:
-            action()
+            action(*args)
         except DiscardStep as exc:
             message = f"step discarded: {exc}"
             if not self.in_fmi:
@@ -250,13 +256,14 @@ class LunarSlave(Fmi2Slave):
         self._guard(self._initialize)
 
     def do_step(self, current_time, step_size):
-        def advance():
-            if not (math.isfinite(step_size) and step_size > 0.0):
-                raise ValueError(f"communication step size {step_size} s is out of range: "
-                                 "must be a finite number > 0")
-            self.check_inputs()
-            self.step(current_time, step_size)
-        return self._guard(advance)
+        return self._guard(self._advance, current_time, step_size)
+
+    def _advance(self, current_time, step_size):
+        if not (math.isfinite(step_size) and step_size > 0.0):
+            raise ValueError(f"communication step size {step_size} s is out of range: "
+                             "must be a finite number > 0")
+        self.check_inputs()
+        self.step(current_time, step_size)
 
     def setup(self):
         """Build the model from the parameters; compute the initial outputs."""

@@ -39,6 +39,9 @@ def _address(cdata):
 def load_library(path=LIBRARY):
     """The compiled loop's ``rover_substeps`` function, or None where it cannot be loaded.
 
+    It is called with ctypes objects of its C parameter types (NativeSubsteps.run):
+    (Core*, double*, double*, double, double, long, double*), returning nothing.
+
     Parameters
     ----------
     path : pathlib.Path
@@ -53,9 +56,6 @@ def load_library(path=LIBRARY):
     except OSError:
         return None
     function = library.rover_substeps
-    double_p = ctypes.POINTER(ctypes.c_double)
-    function.argtypes = [ctypes.POINTER(Core), double_p, double_p, ctypes.c_double,
-                         ctypes.c_double, ctypes.c_long, double_p]
     function.restype = None
     return function
 
@@ -88,6 +88,7 @@ class NativeSubsteps:
             core.joint_body[j][:] = (a, b)
             core.joint_anchor[j][:] = anchor_a + anchor_b
         self._core = core
+        self._core_ref = ctypes.byref(core)
         self._space_ptr, self._body_ptrs = space_ptr, tuple(body_ptrs)  # keep them alive
         self._function = function
         self._loads = (ctypes.c_double * 45)()
@@ -117,9 +118,10 @@ class NativeSubsteps:
             [m/s2], sums of the three drive torques [N.m], (x, y, vx, vy, angle, spin)
             of the six bodies (pymunk axes and signs), then PlanarRover.bound_figures.
         """
-        buffer = self._loads
-        buffer[0:15], buffer[15:30], buffer[30:45] = loads
+        front, middle, rear = loads
+        self._loads[:] = (*front, *middle, *rear)
         self._integral[:] = integrals
-        self._function(self._core, buffer, self._integral, omega_ref, dt, n, self._out)
+        self._function(self._core_ref, self._loads, self._integral, ctypes.c_double(omega_ref),
+                       ctypes.c_double(dt), ctypes.c_long(n), self._out)
         integrals[:] = self._integral
         return self._out[:]

@@ -28,6 +28,7 @@ Chain of one evaluation (readme.md, "Equations", gives sources):
 import math
 from collections import namedtuple
 
+from wheel_soil import soil_native
 from wheel_soil.bekker import (bulldozing_resistance, bulldozing_terms,
                                compaction_resistance, contact_length, janosi_mobilisation,
                                normal_force)
@@ -95,6 +96,11 @@ class WheelSoilModel:
         Apostolopoulos (2001) neglects it for sinkage/diameter below 0.06, and this
         wheel runs at about 0.03 on lunar soil, where the formula would exceed the vane
         thrust).
+    native : bool or None
+        Evaluate by the compiled twin of :meth:`evaluate` (:mod:`wheel_soil.soil_native`):
+        True requires it (ValueError where it cannot be loaded), False evaluates in
+        Python, None (default) uses the compiled one where it can be loaded. The results
+        are the same bit for bit; :attr:`native` tells which one runs.
 
     Raises
     ------
@@ -103,7 +109,7 @@ class WheelSoilModel:
         names the value).
     """
 
-    def __init__(self, wheel, soil, damping, v_min, include_bulldozing=False):
+    def __init__(self, wheel, soil, damping, v_min, include_bulldozing=False, native=None):
         self.wheel = check_wheel(wheel)
         self.soil = check_soil(soil)
         if not (math.isfinite(damping) and damping >= 0.0):
@@ -119,6 +125,31 @@ class WheelSoilModel:
         self._layout = (wheel.radius, wheel.rim_radius, wheel.pitch, wheel.tip_half_angle,
                         wheel.vane_width, wheel.vane_rows)
         self._cohesive_passive = 2.0 * soil.c * math.sqrt(self.kp)  # d(P/w)/dH, cohesion
+        function = None if native is False else soil_native.load_library()
+        if native and function is None:
+            raise ValueError(f"the compiled wheel-soil evaluation {soil_native.LIBRARY} "
+                             "cannot be loaded (build it: python -m cosim.build)")
+        #: True when the compiled twin evaluates (it replaces :meth:`evaluate`).
+        self.native = function is not None
+        if self.native:
+            constants = dict(zip(("radius", "rim_radius", "pitch", "tip_half_angle",
+                                  "vane_width", "vane_rows"), self._layout))
+            constants.update(damping=damping, v_min=v_min, kp=self.kp,
+                             along_ground=self.along_ground,
+                             cohesive_passive=self._cohesive_passive,
+                             **{f: getattr(soil, f) for f in ("n", "kc", "kphi", "c", "K",
+                                                              "gamma", "mu_m")})
+            self._native = soil_native.NativeEvaluation(function, constants, self.bulldozing)
+            self.evaluate = self._native_evaluate
+
+    def _native_evaluate(self, z, vx, vz, omega, angle, ground_height, slope):
+        """:meth:`evaluate` by the compiled twin (wheel_soil_core.c)."""
+        status, out = self._native.evaluate((z, vx, vz, omega, angle, ground_height, slope))
+        if status:
+            raise SinkageOutOfRange(
+                f"sinkage {out[15]:g} m reaches the wheel radius {self._layout[0]:g} m "
+                f"(wheel.z = {z:g} m, ground.height = {ground_height:g} m)")
+        return ContactForces._make(out)
 
     def evaluate(self, z, vx, vz, omega, angle, ground_height, slope):
         """Soil force on the wheel for one wheel state and ground patch.

@@ -1,0 +1,90 @@
+"""The compiled wheel-soil evaluation (wheel_soil_core.c) and how it is found.
+
+The build (cosim/build.py) compiles ``wheel_soil_core.c`` into ``wheel_soil_core.so``
+next to this module: inside the FMU at ``resources/wheel_soil/`` (linux64), in the
+source tree in place. Where the library is missing or cannot be loaded (another
+platform, a source tree that was never built),
+:class:`~wheel_soil.contact.WheelSoilModel` evaluates in Python; the two agree bit for
+bit (tests/test_wheel_soil_native.py), so which one ran changes the speed, never the
+numbers.
+"""
+import ctypes
+from pathlib import Path
+
+#: The compiled evaluation, next to this module.
+LIBRARY = Path(__file__).with_name("wheel_soil_core.so")
+#: Fields of the C struct Core, in order (all doubles but ``bulldozing``).
+CORE_FIELDS = ("radius", "rim_radius", "pitch", "tip_half_angle", "vane_width", "vane_rows",
+               "damping", "v_min", "kp", "along_ground", "cohesive_passive",
+               "n", "kc", "kphi", "c", "K", "gamma", "mu_m")
+BULLDOZING_FIELDS = ("tan_phi", "cohesive", "frictional", "l0_ratio", "end_gamma", "end_c")
+#: Number of results: the fields of ContactForces.
+OUT_SIZE = 26
+
+
+class Core(ctypes.Structure):
+    """Mirror of the C struct ``Core`` in wheel_soil_core.c."""
+    _fields_ = ([(name, ctypes.c_double) for name in CORE_FIELDS]
+                + [("bulldozing", ctypes.c_long)]
+                + [(name, ctypes.c_double) for name in BULLDOZING_FIELDS])
+
+
+def load_library(path=LIBRARY):
+    """The compiled ``wheel_soil_evaluate`` function, or None where it cannot be loaded.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The shared library.
+
+    Returns
+    -------
+    ctypes function or None
+    """
+    try:
+        library = ctypes.CDLL(str(path))
+    except OSError:
+        return None
+    function = library.wheel_soil_evaluate
+    function.restype = ctypes.c_int
+    return function
+
+
+class NativeEvaluation:
+    """The compiled evaluation bound to one model's constants.
+
+    Parameters
+    ----------
+    function : ctypes function
+        From :func:`load_library`.
+    values : dict
+        {field: value} for every name of CORE_FIELDS [SI units, as in WheelSoilModel].
+    bulldozing : BulldozingTerms or None
+        The bulldozing terms, None when bulldozing is left out.
+    """
+
+    def __init__(self, function, values, bulldozing):
+        core = Core(**{name: float(values[name]) for name in CORE_FIELDS})
+        core.bulldozing = bulldozing is not None
+        if bulldozing is not None:
+            for name in BULLDOZING_FIELDS:
+                setattr(core, name, getattr(bulldozing, name))
+        self._core = ctypes.byref(core)
+        self._keep = core
+        self._state = (ctypes.c_double * 7)()
+        self._out = (ctypes.c_double * OUT_SIZE)()
+        self._function = function
+
+    def evaluate(self, state):
+        """The 26 results for state (z, vx, vz, omega, angle, ground height, slope).
+
+        Returns
+        -------
+        status : int
+            0, or 1 when the sinkage reaches the wheel radius.
+        out : list of 26 floats
+            The fields of ContactForces (with status 1, only the sinkage, index 15).
+        """
+        self._state[:] = state
+        status = self._function(self._core, self._state, self._out)
+        return status, self._out[:]

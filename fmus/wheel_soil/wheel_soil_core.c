@@ -1,0 +1,251 @@
+/*
+ * wheel_soil.contact.WheelSoilModel.evaluate, compiled.
+ *
+ * The same chain as the Python method and its helpers (geometry.engagement,
+ * kinematics.slip, rolling_direction and thrust_sign, bekker.normal_force,
+ * contact_length, compaction_resistance, bulldozing_resistance and janosi_mobilisation,
+ * vane_thrust and coulomb.passive_force_per_width), operation for operation and in the
+ * same order, so that the two give bit-identical results (tested:
+ * tests/test_wheel_soil_native.py). The equations and their sources are documented
+ * there; this file adds nothing to them. Build: cosim/build.py, with -ffp-contract=off
+ * (no fused multiply-add: Python rounds every product).
+ */
+#include <math.h>
+
+/* Mirrors wheel_soil.soil_native.Core (ctypes): the plain-float copies that
+ * WheelSoilModel keeps for its per-step code. */
+typedef struct {
+    double radius, rim_radius, pitch, tip_half_angle, vane_width, vane_rows;
+    double damping, v_min, kp, along_ground, cohesive_passive;
+    double n, kc, kphi, c, K, gamma, mu_m;
+    long bulldozing;   /* 1: the six bulldozing terms below are used */
+    double tan_phi, cohesive, frictional, l0_ratio, end_gamma, end_c;
+} Core;
+
+enum { OUT_SIZE = 26 };
+
+/* Python's float modulo (the result takes the sign of the divisor) */
+static double py_mod(double x, double y) {
+    double mod = fmod(x, y);
+    if (mod != 0.0) {
+        if ((y < 0.0) != (mod < 0.0)) mod += y;
+    } else {
+        mod = copysign(0.0, y);
+    }
+    return mod;
+}
+
+/* geometry.engagement: writes reach, rate, sum_h, sum_h2, max_h, dsum_h, dsum_h2, dmax_h */
+static void engagement(const Core* p, double angle, double slope, double clearance,
+                       double* e) {
+    double radius = p->radius, rim_radius = p->rim_radius, pitch = p->pitch;
+    double tip_half_angle = p->tip_half_angle;
+    double offset0 = py_mod(-angle - slope, pitch);               /* nearest_vane_offset */
+    double first = offset0 >= 0.5 * pitch ? offset0 - pitch : offset0;
+    double excess = fabs(first) - tip_half_angle;
+    double reach, rate;
+    if (excess > 0.0) {
+        reach = radius * cos(excess);
+        rate = copysign(radius * sin(excess), first);
+    } else {
+        reach = radius;
+        rate = 0.0;
+    }
+    if (reach <= rim_radius) {
+        reach = rim_radius;
+        rate = 0.0;
+    }
+    double sum_h = 0.0, sum_h2 = 0.0, max_h = 0.0, dsum_h = 0.0, dsum_h2 = 0.0, dmax_h = 0.0;
+    if (clearance < radius) {
+        double ratio = clearance / radius;
+        double limit = (ratio > -1.0 ? acos(ratio) : M_PI) + tip_half_angle;
+        int rim_wet = rim_radius > clearance;
+        long k_first = (long)ceil((-limit - first) / pitch);
+        long k_last = (long)floor((limit - first) / pitch);
+        for (long k = k_first; k <= k_last; ++k) {
+            double offset = first + (double)k * pitch;
+            double arc = fabs(offset) - tip_half_angle;
+            double tip_depth = (arc > 0.0 ? radius * cos(arc) : radius) - clearance;
+            if (tip_depth <= 0.0) continue;
+            double root_depth = rim_wet ? rim_radius * cos(offset) - clearance : -1.0;
+            double height, growth;
+            if (root_depth > 0.0) {
+                height = tip_depth - root_depth;
+                growth = 0.0;
+            } else {
+                height = tip_depth;
+                growth = 1.0;
+            }
+            sum_h += height;
+            sum_h2 += height * height;
+            dsum_h += growth;
+            dsum_h2 += 2.0 * height * growth;
+            if (height > max_h) {
+                max_h = height;
+                dmax_h = growth;
+            }
+        }
+    }
+    e[0] = reach; e[1] = rate; e[2] = sum_h; e[3] = sum_h2; e[4] = max_h;
+    e[5] = dsum_h; e[6] = dsum_h2; e[7] = dmax_h;
+}
+
+/* kinematics.slip: returns s, writes ds/dv_ground and ds/drolling */
+static double slip(double rolling, double ground, double v_min, double* ds_dvt,
+                   double* ds_drolling) {
+    double difference = rolling - ground;
+    if (fabs(rolling) >= fabs(ground)) {
+        if (fabs(rolling) < v_min) {
+            *ds_dvt = -1.0 / v_min;
+            *ds_drolling = 1.0 / v_min;
+            return difference / v_min;
+        }
+        *ds_dvt = -1.0 / rolling;
+        *ds_drolling = ground / (rolling * rolling);
+        return difference / rolling;
+    }
+    if (fabs(ground) < v_min) {
+        *ds_dvt = -1.0 / v_min;
+        *ds_drolling = 1.0 / v_min;
+        return difference / v_min;
+    }
+    *ds_dvt = -rolling / (ground * ground);
+    *ds_drolling = 1.0 / ground;
+    return difference / ground;
+}
+
+/* bekker.janosi_mobilisation: returns j, writes dj/dx */
+static double janosi(double x, double* dj_dx) {
+    if (x < 0.001) {
+        *dj_dx = 0.5 - x * (1.0 / 3.0 - x / 8.0);
+        return x * (0.5 - x * (1.0 / 6.0 - x / 24.0));
+    }
+    double decay = expm1(-x);
+    *dj_dx = -(x * (decay + 1.0) + decay) / (x * x);
+    return 1.0 + decay / x;
+}
+
+/*
+ * One evaluation: state = z, vx, vz, omega, angle, ground height, slope. out: the 26
+ * fields of ContactForces in their order. Returns 0, or 1 when the sinkage reaches the
+ * wheel radius (out[15] holds the sinkage; the caller raises SinkageOutOfRange).
+ */
+int wheel_soil_evaluate(const Core* p, const double* state, double* out) {
+    double z = state[0], vx = state[1], vz = state[2], omega = state[3], angle = state[4];
+    double ground_height = state[5], slope = state[6];
+    double radius = p->radius, b0 = p->vane_width, rows = p->vane_rows;
+    double cos_s = cos(slope), sin_s = sin(slope);
+    double clearance = (z - ground_height) * cos_s;
+    double v_normal = vz * cos_s - vx * sin_s;
+    double v_tangent = vx * cos_s + vz * sin_s;
+    double e[8];
+    engagement(p, angle, slope, clearance, e);
+    double contact = e[0], contact_rate = e[1], sum_h = e[2], sum_h2 = e[3], max_h = e[4];
+    double dsum_h = e[5], dsum_h2 = e[6], dmax_h = e[7];
+    double rolling = contact * omega;
+    double ds_dvt, ds_drolling;
+    double s = slip(rolling, v_tangent, p->v_min, &ds_dvt, &ds_drolling);
+    double sinkage = contact - clearance;
+    for (int i = 0; i < OUT_SIZE; ++i) out[i] = 0.0;
+    out[15] = sinkage;
+    out[16] = s;
+    out[25] = contact;
+    if (sinkage <= 0.0) return 0;
+    if (sinkage >= radius) return 1;
+    double diameter = 2.0 * radius;
+    double n = p->n;
+    double modulus = p->kc + b0 * p->kphi;                                /* pressure_modulus */
+    double elastic = (3.0 - n) / 3.0 * modulus * sqrt(diameter) * pow(sinkage, n + 0.5);
+    double factor = 1.0 + p->damping * (contact_rate * omega - v_normal);
+    double normal, dn_dz, dn_dvn, dn_dw;
+    if (factor > 0.0) {
+        normal = elastic * factor;
+        dn_dz = (n + 0.5) * normal / sinkage;
+        dn_dvn = -p->damping * elastic;
+        dn_dw = p->damping * elastic * contact_rate;
+    } else {
+        normal = dn_dz = dn_dvn = dn_dw = 0.0;
+    }
+    double length = 2.0 * radius * asin(sqrt(0.5 * sinkage / radius));  /* contact_length */
+    double dl_dz = radius / sqrt(sinkage * (2.0 * radius - sinkage));
+    double surcharge = normal / (b0 * length);
+    double dq_dz = (dn_dz / b0 - surcharge * dl_dz) / length;
+    double kp = p->kp, along = p->along_ground;
+    double passive = b0 * along * (0.5 * p->gamma * kp * sum_h2
+                                   + (2.0 * p->c * sqrt(kp) + surcharge * kp) * sum_h);
+    double dpassive_dz = b0 * along * (0.5 * p->gamma * kp * dsum_h2
+                                       + (p->cohesive_passive + surcharge * kp) * dsum_h
+                                       + kp * sum_h * dq_dz);
+    double shear = p->c * length * (b0 + 2.0 * rows * max_h);
+    double dshear_dz = p->c * (dl_dz * (b0 + 2.0 * rows * max_h) + 2.0 * rows * length * dmax_h);
+    double friction = p->mu_m * normal;
+    double peak = passive + shear + friction;
+    double dpeak_dz = dpassive_dz + dshear_dz + p->mu_m * dn_dz;
+    double dpeak_dn = along * kp * sum_h / length + p->mu_m;
+    double sign = copysign(1.0, rolling - v_tangent);                     /* thrust_sign */
+    double dj_dx;
+    double mobilised = janosi(fabs(s) * length / p->K, &dj_dx);
+    double dthrust_ds = sign * peak * dj_dx * copysign(length / p->K, s);
+    double thrust = sign * peak * mobilised;
+    double dthrust_dz = sign * (dpeak_dz * mobilised + peak * dj_dx * fabs(s) * dl_dz / p->K);
+    double dthrust_dvt = dthrust_ds * ds_dvt;
+    double dthrust_dvn = sign * mobilised * dpeak_dn * dn_dvn;
+    double dthrust_dw = sign * mobilised * dpeak_dn * dn_dw + dthrust_ds * ds_drolling * contact;
+    double ratio = v_tangent / p->v_min;                                  /* rolling_direction */
+    double direction, ddir_dvt;
+    if (ratio > 1.0) {
+        direction = 1.0;
+        ddir_dvt = 0.0;
+    } else if (ratio < -1.0) {
+        direction = -1.0;
+        ddir_dvt = 0.0;
+    } else {
+        direction = ratio;
+        ddir_dvt = 1.0 / p->v_min;
+    }
+    double compaction = modulus * pow(sinkage, n + 1.0) / (n + 1.0);
+    double bulldozing = 0.0, dbulldozing_dz = 0.0;
+    if (p->bulldozing) {                                                  /* bulldozing_resistance */
+        double u = sinkage / diameter;
+        double root = sqrt(u * (1.0 - u));
+        double cot_a = (1.0 - 2.0 * u) / (2.0 * root);
+        double dcot_a = -1.0 / (4.0 * diameter * pow(root, 3.0));
+        double face = 0.5 * b0 * (1.0 + p->tan_phi * cot_a);
+        double soil = sinkage * (p->cohesive + p->frictional * sinkage);
+        double dsoil = p->cohesive + 2.0 * p->frictional * sinkage;
+        double l0 = p->l0_ratio * sinkage;
+        bulldozing = face * soil + l0 * l0 * (p->end_gamma * l0 + p->end_c);
+        dbulldozing_dz = 0.5 * b0 * p->tan_phi * dcot_a * soil + face * dsoil
+                         + p->l0_ratio * l0 * (3.0 * p->end_gamma * l0 + 2.0 * p->end_c);
+    }
+    double dresist_dz = direction * ((n + 1.0) * compaction / sinkage + dbulldozing_dz);
+    double pull = thrust - direction * (compaction + bulldozing);
+    double dpull_dvt = dthrust_dvt - ddir_dvt * (compaction + bulldozing);
+    double dpull_dz = dthrust_dz - dresist_dz;
+    double dpull_dvx = cos_s * dpull_dvt - sin_s * dthrust_dvn;
+    double dpull_dvz = sin_s * dpull_dvt + cos_s * dthrust_dvn;
+    out[0] = pull * cos_s - normal * sin_s;
+    out[1] = pull * sin_s + normal * cos_s;
+    out[2] = -thrust * contact;
+    out[3] = cos_s * (sin_s * dpull_dz + cos_s * dn_dz);                 /* stiffness */
+    out[4] = -(sin_s * dpull_dvz + cos_s * cos_s * dn_dvn);              /* damping */
+    out[5] = -cos_s * (cos_s * dpull_dz - sin_s * dn_dz);                /* dfx_dz */
+    out[6] = cos_s * dpull_dvx + sin_s * sin_s * dn_dvn;
+    out[7] = cos_s * dpull_dvz - sin_s * cos_s * dn_dvn;
+    out[8] = cos_s * dthrust_dw - sin_s * dn_dw;
+    out[9] = sin_s * dpull_dvx - cos_s * sin_s * dn_dvn;                 /* dfz_dvx */
+    out[10] = sin_s * dthrust_dw + cos_s * dn_dw;
+    out[11] = contact * cos_s * dthrust_dz;                              /* dmy_dz */
+    out[12] = -contact * (cos_s * dthrust_dvt - sin_s * dthrust_dvn);
+    out[13] = -contact * (sin_s * dthrust_dvt + cos_s * dthrust_dvn);
+    out[14] = -contact * dthrust_dw;
+    out[17] = normal;
+    out[18] = thrust;
+    out[19] = passive;
+    out[20] = shear;
+    out[21] = friction;
+    out[22] = direction * compaction;
+    out[23] = direction * bulldozing;
+    out[24] = pull;
+    return 0;
+}
