@@ -12,6 +12,7 @@ import pytest
 from cosim import master
 from cosim.build import build_in_place, ensure_fmu, fmu_scripts
 from rover_planar import multibody, rover_native
+from rover_planar.fmi_support import load_compiled
 from rover_planar_standin import StandInGround, drive, make_rover
 
 RECORD = ("chassis.x", "chassis.z", "chassis.vx", "chassis.pitch", "chassis.az",
@@ -23,13 +24,13 @@ RECORD = ("chassis.x", "chassis.z", "chassis.vx", "chassis.pitch", "chassis.az",
 @pytest.fixture(scope="module", autouse=True)
 def compiled():
     build_in_place(fmu_scripts()["RoverPlanar"].parent)
-    assert rover_native.load_library() is not None
+    assert load_compiled(rover_native.LIBRARY, "rover_substeps", None) is not None
 
 
 @pytest.fixture
 def python_only(monkeypatch):
     """PlanarRover falls back to the Python loop (as where the library cannot load)."""
-    monkeypatch.setattr(rover_native, "load_library", lambda *args, **kwargs: None)
+    monkeypatch.setattr(rover_native, "LIBRARY", rover_native.LIBRARY.with_name("missing.so"))
 
 
 def bumpy(t):
@@ -57,7 +58,7 @@ CASES = {
 @pytest.mark.parametrize("name", CASES)
 def test_compiled_loop_equals_python_loop_bit_for_bit(name, monkeypatch):
     compiled_run = run(False, **CASES[name])
-    monkeypatch.setattr(rover_native, "load_library", lambda *args, **kwargs: None)
+    monkeypatch.setattr(rover_native, "LIBRARY", rover_native.LIBRARY.with_name("missing.so"))
     python_run = run(True, **CASES[name])
     fz = np.array([compiled_run[f"wheel[{i}].Fz"] for i in (1, 2, 3)])
     assert (fz == 0.0).any() and (fz > 0.0).any()          # lift-off and contact both ran
@@ -75,7 +76,7 @@ def test_saturation_branch_is_exercised():
 def test_coupled_co_simulation_is_bit_identical_with_either_loop(monkeypatch):
     case = master.Case(surface="rough_mare", length=0.3)
     compiled_result = master.simulate(case, master.DirectBackend())
-    monkeypatch.setattr(rover_native, "load_library", lambda *args, **kwargs: None)
+    monkeypatch.setattr(rover_native, "LIBRARY", rover_native.LIBRARY.with_name("missing.so"))
     python_result = master.simulate(case, master.DirectBackend())
     assert np.array_equal(compiled_result.data, python_result.data)
 
@@ -85,14 +86,14 @@ def test_the_fmu_carries_the_compiled_loop_and_it_loads(tmp_path):
         library = fmu.extract("resources/rover_planar/rover_substeps.so", tmp_path)
         assert "resources/rover_planar/rover_substeps.c" in fmu.namelist()
     assert ctypes.CDLL(library).rover_substeps is not None
-    assert rover_native.load_library(tmp_path / "missing.so") is None
+    assert load_compiled(tmp_path / "missing.so", "rover_substeps", None) is None
 
 
 def test_requiring_a_missing_library_is_an_error_naming_it(monkeypatch, python_only):
     model = make_rover()            # native=None: falls back silently
     assert not model.rover.native
     rover = model.rover
-    with pytest.raises(ValueError, match="rover_substeps.so.*python -m cosim.build"):
+    with pytest.raises(ValueError, match="missing.so cannot be loaded.*python -m cosim.build"):
         multibody.PlanarRover(rover.linkage, rover.masses, multibody.Drive(50.0, 250.0, 10.0),
                               1.62, 1.0, 2e-3, 10, 0.0, 0.15, native=True)
 

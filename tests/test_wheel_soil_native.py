@@ -15,6 +15,7 @@ import pytest
 from cosim.build import build_in_place, ensure_fmu, fmu_scripts
 from wheel_soil import soil_native
 from wheel_soil.contact import SinkageOutOfRange, WheelSoilModel
+from wheel_soil.fmi_support import load_compiled
 from wheel_soil.geometry import VaneWheel
 from wheel_soil.soils import SOIL_SETS
 from wheel_soil.WheelSoil import GEOMETRY
@@ -26,7 +27,7 @@ WHEEL = VaneWheel(**{field: start for field, start, *_ in GEOMETRY})
 @pytest.fixture(scope="module", autouse=True)
 def compiled():
     build_in_place(fmu_scripts()["WheelSoil"].parent)
-    assert soil_native.load_library() is not None
+    assert load_compiled(soil_native.LIBRARY, "wheel_soil_evaluate", ctypes.c_int) is not None
 
 
 def states(rng, count):
@@ -99,9 +100,9 @@ def test_the_fmu_carries_the_compiled_evaluation_and_it_loads(tmp_path):
 
 
 def test_requiring_a_missing_library_is_an_error_naming_it(monkeypatch):
-    monkeypatch.setattr(soil_native, "load_library", lambda *args, **kwargs: None)
+    monkeypatch.setattr(soil_native, "LIBRARY", soil_native.LIBRARY.with_name("missing.so"))
     assert not WheelSoilModel(WHEEL, SOIL_SETS["lrv_medium"], 5.0, 0.01).native
-    with pytest.raises(ValueError, match="wheel_soil_core.so.*python -m cosim.build"):
+    with pytest.raises(ValueError, match="missing.so cannot be loaded.*python -m cosim.build"):
         WheelSoilModel(WHEEL, SOIL_SETS["lrv_medium"], 5.0, 0.01, native=True)
 
 

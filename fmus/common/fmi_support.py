@@ -17,6 +17,7 @@ status, so a logged error becomes fmi2Error, with the message in the host's log.
 Used without FMI (tests, the in-process coupling of ``cosim.direct``) the same checks
 raise :class:`FmuError`, and a discarded step makes ``do_step`` return False.
 """
+import ctypes
 import math
 import traceback
 from abc import abstractmethod
@@ -39,6 +40,40 @@ def _number(value, missing=""):
     if value is None:
         return missing
     return str(value) if isinstance(value, int) else f"{value:g}"
+
+
+def load_compiled(path, symbol, restype, required=None):
+    """A C function of a package's compiled library: the compiled twin of a Python hot
+    path, built next to its module by cosim/build.py (linux64), called through ctypes.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The shared library.
+    symbol : str
+        The function's name.
+    restype : ctypes type or None
+        Its return type (None: void).
+    required : bool or None
+        True: a library that cannot be loaded is a ValueError naming it; False: do not
+        load it (return None); None: None where it cannot be loaded.
+
+    Returns
+    -------
+    ctypes function or None
+        Without argument types: the caller passes ctypes objects of the C types.
+    """
+    if required is False:
+        return None
+    try:
+        function = getattr(ctypes.CDLL(str(path)), symbol)
+    except (OSError, AttributeError):
+        if required:
+            raise ValueError(f"the compiled library {path} cannot be loaded (build it: "
+                             "python -m cosim.build)") from None
+        return None
+    function.restype = restype
+    return function
 
 
 class LunarSlave(Fmi2Slave):

@@ -55,6 +55,7 @@ import pymunk
 from pymunk._chipmunk_cffi import lib
 
 from rover_planar import rover_native
+from rover_planar.fmi_support import load_compiled
 from rover_planar.drive import VehicleSpeedPI, WheelSpeedPI
 from rover_planar.linkage import box_pitch_inertia, two_bar_link
 from rover_planar.wheel_load import linearized_wheel_load
@@ -260,10 +261,7 @@ class PlanarRover:
                            VehicleSpeedPI(speed_control.kp, speed_control.ki,
                                           speed_control.slip_max))
         self._build(gravity, differential_ratio, iterations, x_rear, z_axle)
-        function = None if native is False else rover_native.load_library()
-        if native and function is None:
-            raise ValueError(f"the compiled internal-step loop {rover_native.LIBRARY} "
-                             "cannot be loaded (build it: python -m cosim.build)")
+        function = load_compiled(rover_native.LIBRARY, "rover_substeps", None, native)
         #: True when the compiled loop runs the internal steps.
         self.native = function is not None
         if self.native:

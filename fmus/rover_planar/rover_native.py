@@ -36,37 +36,15 @@ def _address(cdata):
     return int(ffi.cast("uintptr_t", cdata))
 
 
-def load_library(path=LIBRARY):
-    """The compiled loop's ``rover_substeps`` function, or None where it cannot be loaded.
-
-    It is called with ctypes objects of its C parameter types (NativeSubsteps.run):
-    (Core*, double*, double*, double, double, long, double*), returning nothing.
-
-    Parameters
-    ----------
-    path : pathlib.Path
-        The shared library.
-
-    Returns
-    -------
-    ctypes function or None
-    """
-    try:
-        library = ctypes.CDLL(str(path))
-    except OSError:
-        return None
-    function = library.rover_substeps
-    function.restype = None
-    return function
-
-
 class NativeSubsteps:
     """The compiled loop bound to one pymunk space.
 
     Parameters
     ----------
     function : ctypes function
-        From :func:`load_library`.
+        ``rover_substeps`` of LIBRARY (fmi_support.load_compiled), called with ctypes
+        objects of its C types: (Core*, double*, double*, double, double, long,
+        double*), returning nothing.
     space_ptr : cffi cdata
         The space's ``cpSpace*`` (pymunk ``Space._space``).
     body_ptrs : sequence of 6 cffi cdata

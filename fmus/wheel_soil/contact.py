@@ -25,10 +25,12 @@ Chain of one evaluation (readme.md, "Equations", gives sources):
    acts at the contact radius; the normal pressures that make up N and the
    resistances are radial, so their line of action passes through the axle).
 """
+import ctypes
 import math
 from collections import namedtuple
 
 from wheel_soil import soil_native
+from wheel_soil.fmi_support import load_compiled
 from wheel_soil.bekker import (bulldozing_resistance, bulldozing_terms,
                                compaction_resistance, contact_length, janosi_mobilisation,
                                normal_force)
@@ -125,10 +127,8 @@ class WheelSoilModel:
         self._layout = (wheel.radius, wheel.rim_radius, wheel.pitch, wheel.tip_half_angle,
                         wheel.vane_width, wheel.vane_rows)
         self._cohesive_passive = 2.0 * soil.c * math.sqrt(self.kp)  # d(P/w)/dH, cohesion
-        function = None if native is False else soil_native.load_library()
-        if native and function is None:
-            raise ValueError(f"the compiled wheel-soil evaluation {soil_native.LIBRARY} "
-                             "cannot be loaded (build it: python -m cosim.build)")
+        function = load_compiled(soil_native.LIBRARY, "wheel_soil_evaluate", ctypes.c_int,
+                                 native)
         #: True when the compiled twin evaluates (it replaces :meth:`evaluate`).
         self.native = function is not None
         if self.native:

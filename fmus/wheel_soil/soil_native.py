@@ -29,34 +29,14 @@ class Core(ctypes.Structure):
                 + [(name, ctypes.c_double) for name in BULLDOZING_FIELDS])
 
 
-def load_library(path=LIBRARY):
-    """The compiled ``wheel_soil_evaluate`` function, or None where it cannot be loaded.
-
-    Parameters
-    ----------
-    path : pathlib.Path
-        The shared library.
-
-    Returns
-    -------
-    ctypes function or None
-    """
-    try:
-        library = ctypes.CDLL(str(path))
-    except OSError:
-        return None
-    function = library.wheel_soil_evaluate
-    function.restype = ctypes.c_int
-    return function
-
-
 class NativeEvaluation:
     """The compiled evaluation bound to one model's constants.
 
     Parameters
     ----------
     function : ctypes function
-        From :func:`load_library`.
+        ``wheel_soil_evaluate`` of LIBRARY (fmi_support.load_compiled), called with
+        ctypes objects of its C types: (Core*, double*, double*), returning int.
     values : dict
         {field: value} for every name of CORE_FIELDS [SI units, as in WheelSoilModel].
     bulldozing : BulldozingTerms or None
