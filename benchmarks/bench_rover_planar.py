@@ -1,8 +1,11 @@
-"""Cost of one RoverPlanar communication step (10 ms, 2 ms internal step by default).
+"""Cost of one RoverPlanar communication step (20 ms, the master's default, 2 ms
+internal step by default).
 
 Prints microseconds per communication step for
-  1. the multibody model alone (PlanarRover.advance),
-  2. the FMU class in-process (do_step: input checks + advance + outputs),
+  1. the multibody model alone (PlanarRover.advance), with the internal steps run by the
+     compiled loop (rover_substeps.c) and by its Python twin, side by side, and their
+     ratio;
+  2. the FMU class in-process (do_step: input checks + advance + outputs);
   3. the built FMU through fmpy (setReal of the 46 inputs, doStep, getReal of the
      outputs the master reads).
 The loads are those of static equilibrium on a stiff ground (kz = 1e5 N/m,
@@ -10,8 +13,8 @@ cz = 1e3 N.s/m) with the tangential slopes of the LRV-medium soil at the rover's
 working point (dFx/dvx = -1000 N.s/m, dFx/domega = 134 N.s/rad, dMy/dvx = 145 N.s,
 dMy/domega = -20 N.m.s/rad), the speed command is 200 m/h; the code path does not
 depend on the load values (with these, the stability bound of the internal step stays
-above 1 ms: a 2 ms internal step becomes 8 steps of 1.25 ms, as on soft soil at the
-working point). Target: under 150 us for item 1.
+above 1 ms: a 2 ms internal step becomes 1.25 ms, as on soft soil at the working
+point). Target (fmus/rover_planar/readme.md): under 150 us for item 1 at 10 ms.
 
 Usage: python benchmarks/bench_rover_planar.py [--steps N] [--h H] [--internal DT]
 """
@@ -25,8 +28,9 @@ ROOT = Path(__file__).resolve().parent.parent
 for path in (ROOT / "fmus", ROOT):
     sys.path.insert(0, str(path))
 
-from cosim.build import ensure_fmu  # noqa: E402
+from cosim.build import build_in_place, ensure_fmu, fmu_scripts  # noqa: E402
 from cosim.fmi_host import FmuInstance  # noqa: E402
+from rover_planar import rover_native  # noqa: E402
 from rover_planar.RoverPlanar import LOAD_INPUTS, RoverPlanar  # noqa: E402
 
 WHEEL_IDS = (1, 2, 3)
@@ -57,13 +61,28 @@ def per_step_us(run, steps, repeats=5):
     return best / steps * 1e6
 
 
-def bench_in_process(steps, h, internal):
-    model = RoverPlanar(instance_name="bench")
-    model["step.internal"] = internal
-    model.exit_initialization_mode()
+def initialized_model(internal, compiled):
+    """An initialized RoverPlanar under static loads; ``compiled`` False: its internal
+    steps run in Python (as where the compiled loop cannot be loaded)."""
+    saved = rover_native.LIBRARY
+    if not compiled:
+        rover_native.LIBRARY = saved.with_name("not-loaded.so")
+    try:
+        model = RoverPlanar(instance_name="bench")
+        model["step.internal"] = internal
+        model.exit_initialization_mode()
+    finally:
+        rover_native.LIBRARY = saved
+    assert model.rover.native is compiled
     inputs = static_inputs(model)
     for key, value in inputs.items():
         model[key] = value
+    return model, inputs
+
+
+def bench_in_process(steps, h, internal, compiled):
+    """(advance, do_step) [us per communication step]."""
+    model, inputs = initialized_model(internal, compiled)
     loads = [tuple(inputs[f"wheel[{i}].{key}"] for key, *_ in LOAD_INPUTS)
              for i in WHEEL_IDS]
     rover = model.rover
@@ -113,15 +132,20 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--steps", type=int, default=1000,
                         help="communication steps per timing (best of 5 timings)")
-    parser.add_argument("--h", type=float, default=0.01, help="communication step [s]")
+    parser.add_argument("--h", type=float, default=0.02, help="communication step [s]")
     parser.add_argument("--internal", type=float, default=2e-3,
                         help="largest internal step [s] (step.internal)")
     args = parser.parse_args(argv)
-    advance, do_step = bench_in_process(args.steps, args.h, args.internal)
+    build_in_place(fmu_scripts()["RoverPlanar"].parent)
+    advance, do_step = bench_in_process(args.steps, args.h, args.internal, compiled=True)
+    advance_python, _ = bench_in_process(args.steps, args.h, args.internal, compiled=False)
     fmu = bench_fmu(args.steps, args.h, args.internal)
     print(f"RoverPlanar, h = {args.h * 1e3:g} ms, step.internal {args.internal * 1e3:g} ms, "
           f"best of 5 x {args.steps} steps")
-    print(f"  multibody advance      {advance:8.1f} us per communication step (target < 150)")
+    print(f"  multibody advance      {advance:8.1f} us per communication step "
+          "(internal steps compiled)")
+    print(f"  the same, Python loop  {advance_python:8.1f} us per communication step "
+          f"(compiled / Python: {advance / advance_python:.2f})")
     print(f"  FMU class do_step      {do_step:8.1f} us per communication step")
     print(f"  built FMU via fmpy     {fmu:8.1f} us per communication step "
           f"(setReal {len(static_inputs(RoverPlanar(instance_name='n')))} + doStep + "

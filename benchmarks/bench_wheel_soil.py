@@ -2,7 +2,8 @@
 
 Prints, for a wheel in contact on a slope while driving (two vanes engaged in turn):
 - one evaluation of the per-step model, WheelSoilModel.evaluate (forces, breakdown and
-  the analytic linearization, plain floats);
+  the analytic linearization, plain floats), by the compiled twin (wheel_soil_core.c)
+  and in Python, side by side, and their ratio;
 - one communication step of the FMU class in process (do_step: input checks, the
   evaluation, 26 outputs), the figure the 30 us target refers to, and the three wheels
   of one communication step of the rover;
@@ -19,8 +20,9 @@ for path in (ROOT / "fmus", ROOT):
     if str(path) not in sys.path:
         sys.path.insert(0, str(path))
 
-from cosim.build import ensure_fmu  # noqa: E402
+from cosim.build import build_in_place, ensure_fmu, fmu_scripts  # noqa: E402
 from cosim.fmi_host import FmuInstance  # noqa: E402
+from wheel_soil.contact import WheelSoilModel  # noqa: E402
 from wheel_soil.WheelSoil import MODEL_INPUTS, WheelSoil  # noqa: E402
 
 #: A driven wheel 8 mm deep on a 3 deg slope, between two vane positions.
@@ -48,10 +50,15 @@ def bench_in_process():
         model[name] = value
     model.exit_initialization_mode()
     state = [STATE[name] for name in MODEL_INPUTS]
-    evaluate = model.contact_model.evaluate
-    t_eval = best_of(lambda: evaluate(*state), 2000)
+    contact = model.contact_model
+    assert contact.native
+    python = WheelSoilModel(contact.wheel, contact.soil, contact.damping, contact.v_min,
+                            contact.bulldozing is not None, native=False)
+    t_eval = best_of(lambda: contact.evaluate(*state), 2000)
+    t_python = best_of(lambda: python.evaluate(*state), 2000)
     t_step = best_of(lambda: model.do_step(0.0, 0.01), 2000)
-    print(f"WheelSoilModel.evaluate (forces + linearization): {1e6 * t_eval:.1f} us")
+    print(f"WheelSoilModel.evaluate (forces + linearization): {1e6 * t_eval:.1f} us compiled, "
+          f"{1e6 * t_python:.1f} us in Python (ratio {t_eval / t_python:.2f})")
     print(f"WheelSoil.do_step in process: {1e6 * t_step:.1f} us per wheel "
           f"(target < 30 us), {3e6 * t_step:.1f} us for the 3 wheels of a step")
 
@@ -79,5 +86,6 @@ def bench_fmi():
 
 
 if __name__ == "__main__":
+    build_in_place(fmu_scripts()["WheelSoil"].parent)
     bench_in_process()
     bench_fmi()

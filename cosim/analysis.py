@@ -7,7 +7,6 @@ not name the window. We use a Hann window with amplitude (coherent-gain) correct
 that a sine of amplitude A shows a peak of height A at its frequency.
 """
 import numpy as np
-from scipy import signal
 
 #: Standard gravity [m/s^2], the "g" of the paper's acceleration figures.
 G0 = 9.80665
@@ -49,6 +48,8 @@ def amplitude_spectrum(x, dt, window="hann"):
         raise ValueError(f"sample interval {dt} s is out of range: must be > 0")
     if not np.all(np.isfinite(x)):
         raise ValueError("signal contains NaN or infinite samples")
+    from scipy import signal  # here: importing scipy.signal takes about 1 s
+
     w = signal.get_window(window, x.size)
     spectrum = np.abs(np.fft.rfft(w * (x - x.mean()))) / w.sum()
     spectrum[1:] *= 2.0
