@@ -299,7 +299,9 @@ def _check_keys(what, table, valid):
 
 
 def run_parameters(values):
-    """master.Case fields (defaults for those not given) from {name: value}."""
+    """master.Case fields (defaults for those not given; the step, where not given, is
+    the surface's default_step, so that a run is recorded with the step it ran at) from
+    {name: value}."""
     parameters = dict(_CASE_DEFAULTS)
     settings = {}
     for name, value in values.items():
@@ -309,6 +311,8 @@ def run_parameters(values):
         else:
             settings.setdefault(kind[1], {})[kind[2]] = value
     parameters["settings"] = settings
+    if parameters["step"] is None:
+        parameters["step"] = master.default_step(parameters["surface"])
     return parameters
 
 

@@ -47,7 +47,7 @@ DEFAULT_STEP = 0.02
 #: Surfaces whose default step is shorter. obstacle_one_side: on its 40 deg ramp the
 #: wheel's slip responds so steeply to its speed that the coupling (the load's
 #: linearization held over a step) oscillates from about 0.015 s on; 0.01 s is stable
-#: and converged (halving it: peak +1 %, RMS -0.2 %).
+#: and converged (halving it: peak within 1.2 %, RMS within 0.3 %, at 100 and 200 m/h).
 SURFACE_STEPS = {"obstacle_one_side": 0.01}
 
 
@@ -170,11 +170,12 @@ class SimulationFailed(RuntimeError):
 
 # -- backends ----------------------------------------------------------------------
 class _FmiHandle:
-    """Fast set/get closures on one FMU instance: preallocated ctypes arrays and fmpy's
-    ctypes functions called directly (without fmpy's per-call wrapper)."""
+    """Fast set/get closures on one FMU instance (of the FMU file ``fmu_path``):
+    preallocated ctypes arrays and fmpy's ctypes functions called directly (without
+    fmpy's per-call wrapper)."""
 
-    def __init__(self, name, fmu_name):
-        self.inst = FmuInstance(ensure_fmu(fmu_name), name)
+    def __init__(self, name, fmu_path):
+        self.inst = FmuInstance(fmu_path, name)
         self.name = name
 
     def _raw(self, call):
@@ -247,11 +248,22 @@ class _FmiHandle:
 
 
 class FmiBackend:
-    """The built FMUs through fmpy."""
+    """FMUs through fmpy: the built ones (``build/fmus/``, built where needed), or the
+    FMU files given per instance.
+
+    Parameters
+    ----------
+    fmu_paths : dict or None
+        {instance: FMU file}, e.g. the FMUs of an SSP; None: the built FMUs.
+    """
     name = "fmi"
 
+    def __init__(self, fmu_paths=None):
+        self.fmu_paths = None if fmu_paths is None else dict(fmu_paths)
+
     def instance(self, name, fmu_name):
-        return _FmiHandle(name, fmu_name)
+        path = ensure_fmu(fmu_name) if self.fmu_paths is None else self.fmu_paths[name]
+        return _FmiHandle(name, path)
 
 
 class _DirectHandle:

@@ -137,7 +137,8 @@ def save(result, folder):
 
 def print_summary(figures, folder):
     print(f"surface {figures['surface']}, {figures['speed_command_m_per_h']:g} m/h, "
-          f"seed {figures['seed']}: peak {figures['peak_az_g']:.3g} g "
+          f"seed {figures['seed']}, step {figures['communication_step_s']:g} s: "
+          f"peak {figures['peak_az_g']:.3g} g "
           f"({figures['peak_az_m_s2']:.3g} m/s2), RMS {figures['rms_az_g']:.3g} g, "
           f"dominant {figures['dominant_frequency_hz']:.3g} Hz, "
           f"mean speed {figures['mean_speed_m_per_h']:.4g} m/h, "

@@ -157,8 +157,16 @@ def set_name(case):
     return f"{case.surface}_{case.speed:g}"
 
 
-def standard_cases(length=10.0, seed=1, step=0.01):
-    """{set name: Case} of the standard sets: STANDARD_SURFACES x STANDARD_SPEEDS."""
+def standard_step():
+    """Communication step of the standard sets [s]: one SSP has one step, so the
+    smallest default step of STANDARD_SURFACES (master.default_step)."""
+    return min(master.default_step(surface) for surface in STANDARD_SURFACES)
+
+
+def standard_cases(length=10.0, seed=1, step=None):
+    """{set name: Case} of the standard sets: STANDARD_SURFACES x STANDARD_SPEEDS, at
+    ``step`` [s] (default: standard_step())."""
+    step = standard_step() if step is None else step
     cases = [master.Case(surface=s, speed=v, length=length, seed=seed, step=step)
              for s in STANDARD_SURFACES for v in STANDARD_SPEEDS]
     return {set_name(c): c for c in cases}
@@ -886,33 +894,13 @@ def load_case(path, parameter_set=None):
     return system, name, case
 
 
-class _BundledHandle(master._FmiHandle):
-    """An instance of an FMU file given by path (an FMU of the SSP)."""
-
-    def __init__(self, name, fmu_path):
-        from cosim.fmi_host import FmuInstance
-        self.inst = FmuInstance(fmu_path, name)
-        self.name = name
-
-
-class SspBackend(master.FmiBackend):
-    """The FMUs of an SSP through fmpy (the master's FmiBackend on other files)."""
-    name = "ssp"
-
-    def __init__(self, fmu_paths):
-        self.fmu_paths = dict(fmu_paths)
-
-    def instance(self, name, fmu_name):
-        return _BundledHandle(name, self.fmu_paths[name])
-
-
 def simulate_case(system, case, workdir=None, progress=None, max_time=None):
     """Run ``case`` with the master on the FMUs of ``system`` (an SspSystem of the rover
     system); returns a master.Result. The FMUs are extracted into a temporary folder
     inside ``workdir`` (default: the system's temporary folder), removed afterwards;
     ``progress`` and ``max_time`` [s] are those of master.simulate."""
     with tempfile.TemporaryDirectory(prefix="ssp_", dir=workdir) as folder:
-        backend = SspBackend(system.extract_fmus(folder))
+        backend = master.FmiBackend(system.extract_fmus(folder))
         return master.simulate(case, backend, progress=progress, max_time=max_time)
 
 
@@ -991,8 +979,10 @@ def main(argv=None):
     write.add_argument("--length", type=float, default=10.0,
                        help="length of the rough section in m (default 10)")
     write.add_argument("--seed", type=int, default=1, help="terrain seed (default 1)")
-    write.add_argument("--step", type=float, default=0.01,
-                       help="communication step in s (default 0.01)")
+    write.add_argument("--step", type=float, default=None,
+                       help="communication step in s (default: "
+                            f"{standard_step():g}, the smallest default step of the "
+                            "surfaces, since one SSP has one step)")
     check = sub.add_parser("check", help="validate an SSP and list its parameter sets")
     check.add_argument("file")
     container = sub.add_parser("container", help="pack a parameter set of an SSP into one "

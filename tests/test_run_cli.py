@@ -8,6 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from cosim import master
+
 ROOT = Path(__file__).resolve().parent.parent
 RUN = [sys.executable, str(ROOT / "cosim" / "run.py")]
 
@@ -113,6 +115,7 @@ def test_fmu_failing_mid_run_is_reported_and_the_record_saved(tmp_path):
     failed_at = float(first.split(" failed at t = ")[1].split(" s")[0])
     data = np.loadtxt(tmp_path / "timeseries.csv", delimiter=",", skiprows=1)
     # the record holds every complete communication point before the failing step
-    assert 0.0 < failed_at and data[-1, 0] == pytest.approx(failed_at - 0.01)
+    step = master.default_step("flat")
+    assert 0.0 < failed_at and data[-1, 0] == pytest.approx(failed_at - step)
     assert np.all(np.isfinite(data))
     assert not (tmp_path / "summary.json").exists()

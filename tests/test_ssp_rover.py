@@ -69,11 +69,14 @@ def test_run_with_ssp_equals_the_command_line_case(tmp_path):
     """The same case through --ssp/--parameter-set (the SSP's copies of the FMUs) and
     through the ordinary options gives the same time series, bit for bit, and the same
     outcome (a run an FMU stops, exit 1, must stop at the same step)."""
-    case = master.Case(surface="rough_mare", speed=400.0, length=0.2, seed=3)
+    # one SSP has one step: that of the standard sets (obstacle_one_side's 10 ms)
+    case = master.Case(surface="rough_mare", speed=400.0, length=0.2, seed=3,
+                       step=ssp.standard_step())
     path = ssp.write_ssp(tmp_path / "short.ssp", {"short": case, **ssp.standard_cases()})
     by_ssp = run(RUN, "--ssp", path, "--parameter-set", "short", "--out", tmp_path / "a", "--quiet")
     by_options = run(RUN, "--surface", "rough_mare", "--speed", "400", "--length", "0.2",
-                     "--seed", "3", "--out", tmp_path / "b", "--quiet")
+                     "--seed", "3", "--step", repr(ssp.standard_step()), "--out", tmp_path / "b",
+                     "--quiet")
     assert by_ssp.returncode == by_options.returncode
     assert by_ssp.returncode in (0, 1), by_ssp.stderr
     assert by_ssp.stderr.replace(str(tmp_path / "a"), "") == \
