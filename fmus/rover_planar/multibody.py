@@ -264,13 +264,12 @@ class PlanarRover:
         function = load_compiled(rover_native.LIBRARY, "rover_substeps", None, native)
         #: True when the compiled loop runs the internal steps.
         self.native = function is not None
-        if self.native:
-            self._native = rover_native.NativeSubsteps(function, self._space_ptr,
-                                                       self._body_ptr, self.controllers[0],
-                                                       self._joint_index)
-            self._substeps = self._native_substeps
-        else:
-            self._substeps = self._python_substeps
+        # (no bound method kept on the instance: a reference cycle would leave the space
+        # and its bodies to the cyclic garbage collector, whose order of freeing
+        # pymunk's Chipmunk objects is arbitrary)
+        self._native = (rover_native.NativeSubsteps(function, self._space_ptr, self._body_ptr,
+                                                    self.controllers[0], self._joint_index)
+                        if self.native else None)
 
     # -- construction ------------------------------------------------------------
     def _build(self, gravity, differential_ratio, iterations, x_rear, z_axle):
@@ -359,7 +358,10 @@ class PlanarRover:
         else:  # sampled at the communication point, held over the step
             omega_ref = self.speed_loop.rim_speed(speed_command, self._state[2],
                                                   h) / self.radius
-        out = self._substeps(loads, omega_ref, dt, n)
+        if self._native is None:
+            out = self._python_substeps(loads, omega_ref, dt, n)
+        else:
+            out = self._native_substeps(loads, omega_ref, dt, n)
         vc_start, vc, peak, sum_front, sum_middle, sum_rear = out[:6]
         self._state = out[6:42]
         summary = StepSummary(az_mean=(vc - vc_start) / h, az_peak=peak,

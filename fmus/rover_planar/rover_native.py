@@ -48,7 +48,10 @@ class NativeSubsteps:
     space_ptr : cffi cdata
         The space's ``cpSpace*`` (pymunk ``Space._space``).
     body_ptrs : sequence of 6 cffi cdata
-        ``cpBody*`` of chassis, rocker, bogie, wheel 1, wheel 2, wheel 3.
+        ``cpBody*`` of chassis, rocker, bogie, wheel 1, wheel 2, wheel 3. Only their
+        addresses are kept: the caller owns the space and the bodies and must outlive
+        this object (PlanarRover does; holding the cdata here would change the order
+        in which pymunk frees them).
     motor : rover_planar.drive.WheelSpeedPI
         The settings shared by the three wheel motors (kp, ki, torque_max, inertia).
     joints : sequence of 5 tuples
@@ -67,7 +70,6 @@ class NativeSubsteps:
             core.joint_anchor[j][:] = anchor_a + anchor_b
         self._core = core
         self._core_ref = ctypes.byref(core)
-        self._space_ptr, self._body_ptrs = space_ptr, tuple(body_ptrs)  # keep them alive
         self._function = function
         self._loads = (ctypes.c_double * 45)()
         self._integral = (ctypes.c_double * 3)()

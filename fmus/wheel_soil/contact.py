@@ -129,8 +129,9 @@ class WheelSoilModel:
         self._cohesive_passive = 2.0 * soil.c * math.sqrt(self.kp)  # d(P/w)/dH, cohesion
         function = load_compiled(soil_native.LIBRARY, "wheel_soil_evaluate", ctypes.c_int,
                                  native)
-        #: True when the compiled twin evaluates (it replaces :meth:`evaluate`).
+        #: True when the compiled twin evaluates (:meth:`evaluate` hands over to it).
         self.native = function is not None
+        self._native = None
         if self.native:
             constants = dict(zip(("radius", "rim_radius", "pitch", "tip_half_angle",
                                   "vane_width", "vane_rows"), self._layout))
@@ -140,7 +141,6 @@ class WheelSoilModel:
                              **{f: getattr(soil, f) for f in ("n", "kc", "kphi", "c", "K",
                                                               "gamma", "mu_m")})
             self._native = soil_native.NativeEvaluation(function, constants, self.bulldozing)
-            self.evaluate = self._native_evaluate
 
     def _native_evaluate(self, z, vx, vz, omega, angle, ground_height, slope):
         """:meth:`evaluate` by the compiled twin (wheel_soil_core.c)."""
@@ -190,6 +190,8 @@ class WheelSoilModel:
         SinkageOutOfRange
             The sinkage reaches the wheel radius.
         """
+        if self._native is not None:
+            return self._native_evaluate(z, vx, vz, omega, angle, ground_height, slope)
         soil = self.soil
         radius, rim_radius, pitch, tip_half_angle, b0, rows = self._layout
         cos_s, sin_s = math.cos(slope), math.sin(slope)
