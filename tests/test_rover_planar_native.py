@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from cosim import master
-from cosim.build import build_in_place, ensure_fmu, fmu_scripts
+from cosim.build import ensure_fmu
 from rover_planar import multibody, rover_native
 from rover_planar.fmi_support import load_compiled
 from rover_planar_standin import StandInGround, drive, make_rover
@@ -23,7 +23,7 @@ RECORD = ("chassis.x", "chassis.z", "chassis.vx", "chassis.pitch", "chassis.az",
 
 @pytest.fixture(scope="module", autouse=True)
 def compiled():
-    build_in_place(fmu_scripts()["RoverPlanar"].parent)
+    # (tests/conftest.py compiled the packages' C sources in place)
     assert load_compiled(rover_native.LIBRARY, "rover_substeps", None) is not None
 
 

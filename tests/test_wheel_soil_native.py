@@ -12,7 +12,7 @@ import zipfile
 
 import pytest
 
-from cosim.build import build_in_place, ensure_fmu, fmu_scripts
+from cosim.build import ensure_fmu
 from wheel_soil import soil_native
 from wheel_soil.contact import SinkageOutOfRange, WheelSoilModel
 from wheel_soil.fmi_support import load_compiled
@@ -26,7 +26,7 @@ WHEEL = VaneWheel(**{field: start for field, start, *_ in GEOMETRY})
 
 @pytest.fixture(scope="module", autouse=True)
 def compiled():
-    build_in_place(fmu_scripts()["WheelSoil"].parent)
+    # (tests/conftest.py compiled the packages' C sources in place)
     assert load_compiled(soil_native.LIBRARY, "wheel_soil_evaluate", ctypes.c_int) is not None
 
 

@@ -262,14 +262,17 @@ class PlanarRover:
                                           speed_control.slip_max))
         self._build(gravity, differential_ratio, iterations, x_rear, z_axle)
         function = load_compiled(rover_native.LIBRARY, "rover_substeps", None, native)
-        #: True when the compiled loop runs the internal steps.
-        self.native = function is not None
         # (no bound method kept on the instance: a reference cycle would leave the space
         # and its bodies to the cyclic garbage collector, whose order of freeing
         # pymunk's Chipmunk objects is arbitrary)
-        self._native = (rover_native.NativeSubsteps(function, self._space_ptr, self._body_ptr,
-                                                    self.controllers[0], self._joint_index)
-                        if self.native else None)
+        self._native = (None if function is None else
+                        rover_native.NativeSubsteps(function, self._space_ptr, self._body_ptr,
+                                                    self.controllers[0], self._joint_index))
+
+    @property
+    def native(self):
+        """True when the compiled loop runs the internal steps."""
+        return self._native is not None
 
     # -- construction ------------------------------------------------------------
     def _build(self, gravity, differential_ratio, iterations, x_rear, z_axle):

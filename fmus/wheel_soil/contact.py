@@ -129,10 +129,8 @@ class WheelSoilModel:
         self._cohesive_passive = 2.0 * soil.c * math.sqrt(self.kp)  # d(P/w)/dH, cohesion
         function = load_compiled(soil_native.LIBRARY, "wheel_soil_evaluate", ctypes.c_int,
                                  native)
-        #: True when the compiled twin evaluates (:meth:`evaluate` hands over to it).
-        self.native = function is not None
         self._native = None
-        if self.native:
+        if function is not None:
             constants = dict(zip(("radius", "rim_radius", "pitch", "tip_half_angle",
                                   "vane_width", "vane_rows"), self._layout))
             constants.update(damping=damping, v_min=v_min, kp=self.kp,
@@ -141,6 +139,11 @@ class WheelSoilModel:
                              **{f: getattr(soil, f) for f in ("n", "kc", "kphi", "c", "K",
                                                               "gamma", "mu_m")})
             self._native = soil_native.NativeEvaluation(function, constants, self.bulldozing)
+
+    @property
+    def native(self):
+        """True when the compiled twin evaluates (:meth:`evaluate` hands over to it)."""
+        return self._native is not None
 
     def _native_evaluate(self, z, vx, vz, omega, angle, ground_height, slope):
         """:meth:`evaluate` by the compiled twin (wheel_soil_core.c)."""
