@@ -110,7 +110,10 @@ def source_hash(script):
     """SHA-256 over everything an FMU is built from."""
     import pythonfmu
 
-    digest = hashlib.sha256(pythonfmu.__version__.encode())
+    # the FMU depends on the building interpreter (embedded_python.txt, Python.h) and on
+    # whether a win64 cross compiler is there
+    digest = hashlib.sha256(f"{pythonfmu.__version__} {sys.executable} {sys.version} "
+                            f"{win64_compiler()}".encode())
     files = [Path(__file__).resolve()]
     for folder in (script.parent, COMMON):
         files += [p for p in folder.rglob("*")
@@ -140,7 +143,8 @@ def load_model_class(script):
 
 
 def _compile(source, out, *flags):
-    """Compile the C file ``source`` into the shared library ``out``; returns ``out``.
+    """Compile the C file ``source`` (or a list of them) into the shared library ``out``;
+    returns ``out``.
 
     -ffp-contract=off: no fused multiply-add, so that compiled arithmetic rounds like
     Python's (rover_planar's compiled loop is bit-identical to its Python twin).
@@ -149,17 +153,61 @@ def _compile(source, out, *flags):
     if compiler is None:
         raise RuntimeError(f"building the FMUs needs a C compiler (cc or gcc) for {source}; "
                            "install gcc")
+    sources = [str(p) for p in (source if isinstance(source, list) else [source])]
     subprocess.run([compiler, "-shared", "-fPIC", "-O2", "-ffp-contract=off", "-Wall",
-                    "-Wextra", "-Werror", *flags, str(source), "-o", str(out)], check=True)
+                    "-Wextra", "-Werror", *sources, *flags, "-o", str(out)], check=True)
     return Path(out)
 
 
-def _shim_library(workdir):
-    """Compile the status shim into ``workdir`` and return its path."""
+#: The cross compiler of the win64 shim (Debian: gcc-mingw-w64-x86-64).
+WIN64_CC = "x86_64-w64-mingw32-gcc"
+
+
+def _fmi_headers():
     import fmpy
 
-    include = Path(fmpy.__file__).parent / "c-code"
-    return _compile(COMMON / "status_shim.c", Path(workdir) / "shim.so", f"-I{include}", "-ldl")
+    return Path(fmpy.__file__).parent / "c-code"
+
+
+def _shim_library(workdir):
+    """Compile the linux64 shim (status shim and Python embedding, fmus/common/*.c)
+    into ``workdir`` and return its path.
+
+    Python.h is that of the building interpreter: python_embed.c fills in a PyConfig,
+    whose layout is the FMU's Python version's (embedded_python.txt records it)."""
+    import sysconfig
+
+    sources = [COMMON / "status_shim.c", COMMON / "python_embed.c"]
+    return _compile(sources, Path(workdir) / "shim.so", f"-I{_fmi_headers()}",
+                    f"-I{sysconfig.get_paths()['include']}", "-ldl", "-lpthread")
+
+
+def win64_compiler():
+    """Path of the win64 cross compiler, or None where it is not installed."""
+    return shutil.which(WIN64_CC)
+
+
+def _win64_shim(workdir):
+    """Cross-compile the status shim for win64 into ``workdir``; None without a cross
+    compiler (the FMU then has no win64 binary: pythonfmu's own would report errors as
+    fmi2OK or fmi2Fatal)."""
+    compiler = win64_compiler()
+    if compiler is None:
+        return None
+    out = Path(workdir) / "shim.dll"
+    subprocess.run([compiler, "-shared", "-O2", "-Wall", "-Wextra", "-Werror",
+                    f"-I{_fmi_headers()}", str(COMMON / "status_shim.c"), "-o", str(out),
+                    "-static-libgcc"], check=True)
+    return out
+
+
+def embedded_python_record(requirements):
+    """Text of ``resources/embedded_python.txt``: the Python version the FMU needs, the
+    interpreter it was built with and the modules it imports (read by
+    fmus/common/python_embed.c to choose an interpreter in a host that is not Python)."""
+    modules = " ".join(line.split(">")[0].split("=")[0] for line in requirements.splitlines())
+    return (f"version={sys.version_info[0]}.{sys.version_info[1]}\n"
+            f"executable={sys.executable}\nmodules={modules}\n")
 
 
 def native_sources(package_dir):
@@ -244,6 +292,8 @@ def build_fmu(name, script, dest):
             canGetAndSetFMUstate=model_class.can_handle_state,
             canSerializeFMUstate=model_class.can_handle_state)
         shim = _shim_library(tmp)
+        win64 = _win64_shim(tmp)
+        requirements = _requirements(script.parent)
         partial = tmp / f"{name}.fmu"
         with zipfile.ZipFile(raw) as src, zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as out:
             for item in src.infolist():
@@ -253,12 +303,18 @@ def build_fmu(name, script, dest):
                 elif item.filename == f"binaries/linux64/{name}.so":
                     out.writestr("binaries/linux64/pythonfmu-export.so", data)
                     data = shim.read_bytes()
+                elif item.filename == f"binaries/win64/{name}.dll":
+                    if win64 is None:
+                        continue
+                    out.writestr("binaries/win64/pythonfmu-export.dll", data)
+                    data = win64.read_bytes()
                 elif item.filename.startswith("documentation/") or \
                         _excluded(item.filename.removeprefix("resources/")):
                     continue
                 out.writestr(item.filename, data)
             out.writestr("documentation/index.html", _readme_html(script.parent / "readme.md", name))
-            out.writestr("resources/requirements.txt", _requirements(script.parent))
+            out.writestr("resources/requirements.txt", requirements)
+            out.writestr("resources/embedded_python.txt", embedded_python_record(requirements))
             for source in native_sources(script.parent):
                 library = _compile(source, tmp / source.with_suffix(LIBRARY_SUFFIX).name)
                 out.write(library, f"resources/{script.parent.name}/{library.name}")

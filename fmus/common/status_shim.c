@@ -6,7 +6,10 @@
  * later fmi2FreeInstance touches freed objects. The project's Python base class
  * (fmi_support.LunarSlave) never raises out of an FMI call: it logs the message with
  * the status it deserves. This shim
- *   - loads pythonfmu's binary (pythonfmu-export.so next to this library),
+ *   - on linux64, first makes sure the process has a Python to run the model in (the
+ *     host's own, or one it finds, loads and initialises: python_embed.c), so that the
+ *     FMUs run in hosts that are not Python with nothing set by hand;
+ *   - loads pythonfmu's binary (pythonfmu-export.so / .dll next to this library),
  *   - always instantiates it with logging on and its own logger callback,
  *   - returns for each call the worst of the call's own status and the statuses
  *     logged during the call (so a logged error becomes fmi2Error, a logged warning
@@ -15,11 +18,18 @@
  *     host turned logging on,
  *   - treats a fatal status of the core (an escaped Python exception) as the loss of
  *     that one instance: fmi2Error now, fmi2Error for every later call, and no call
- *     into the released core instance, not even fmi2FreeInstance.
+ *     into the released core instance, not even fmi2FreeInstance;
+ *   - gives back the reference to the model module's globals that pythonfmu 0.7.0
+ *     drops in every fmi2Instantiate (see balance_module_globals).
  * The message text is forwarded as "%s" data, never as a format string.
  */
+#ifdef _WIN32
+#include <windows.h>
+#else
 #define _GNU_SOURCE
 #include <dlfcn.h>
+#include "python_embed.h"
+#endif
 #include <limits.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -27,8 +37,56 @@
 
 #include "fmi2Functions.h"
 
+#ifdef _WIN32
+#define CORE_FILE "pythonfmu-export.dll"
+#define SEPARATORS "\\/"
+typedef HMODULE Library;
+static Library openCore(const char* path) {
+    return LoadLibraryExA(path, NULL, LOAD_WITH_ALTERED_SEARCH_PATH);
+}
+static void* librarySymbol(Library library, const char* name) {
+    return (void*)GetProcAddress(library, name);
+}
+static const char* loadError(void) {
+    static char text[64];
+    snprintf(text, sizeof(text), "Windows error %lu", (unsigned long)GetLastError());
+    return text;
+}
+/* The path of this library. */
+static int ownPath(char* path, size_t size) {
+    HMODULE self;
+    if (!GetModuleHandleExA(GET_MODULE_HANDLE_EX_FLAG_FROM_ADDRESS |
+                                GET_MODULE_HANDLE_EX_FLAG_UNCHANGED_REFCOUNT,
+                            (LPCSTR)(void*)&ownPath, &self))
+        return 0;
+    DWORD n = GetModuleFileNameA(self, path, (DWORD)size);
+    return n > 0 && n < size;
+}
+/* The Python API as pythonfmu's binary uses it (its python3.dll). */
+static void* pythonSymbol(const char* name) {
+    HMODULE python = GetModuleHandleA("python3.dll");
+    return python ? (void*)GetProcAddress(python, name) : NULL;
+}
+#else
+#define CORE_FILE "pythonfmu-export.so"
+#define SEPARATORS "/"
+typedef void* Library;
+static Library openCore(const char* path) { return dlopen(path, RTLD_NOW | RTLD_LOCAL); }
+static void* librarySymbol(Library library, const char* name) { return dlsym(library, name); }
+static const char* loadError(void) {
+    const char* why = dlerror();
+    return why ? why : "missing library or symbol";
+}
+static int ownPath(char* path, size_t size) {
+    Dl_info info;
+    if (!dladdr((void*)&ownPath, &info) || !info.dli_fname) return 0;
+    return snprintf(path, size, "%s", info.dli_fname) < (int)size;
+}
+static void* pythonSymbol(const char* name) { return dlsym(RTLD_DEFAULT, name); }
+#endif
+
 typedef struct {
-    void* handle;
+    Library handle;
     fmi2InstantiateTYPE* instantiate;
     fmi2FreeInstanceTYPE* freeInstance;
     fmi2SetDebugLoggingTYPE* setDebugLogging;
@@ -67,22 +125,37 @@ typedef struct {
 
 static Core core;
 
-static void* symbol(const char* name) { return dlsym(core.handle, name); }
+/* The folders of this FMU: binaries/<platform>/ (this library's) and resources/. */
+static char binaryFolder[PATH_MAX];
+static char resourceFolder[PATH_MAX];
+
+static int findFolders(void) {
+    if (binaryFolder[0]) return 1;
+    char path[PATH_MAX];
+    if (!ownPath(path, sizeof(path))) return 0;
+    char* end = path + strlen(path);
+    int cut = 0; /* strip the file name, then <platform>/ and binaries/ */
+    while (end > path && cut < 3) {
+        --end;
+        if (strchr(SEPARATORS, *end)) {
+            *end = 0;
+            if (++cut == 1) snprintf(binaryFolder, sizeof(binaryFolder), "%s", path);
+        }
+    }
+    if (cut < 3) return 0;
+    return snprintf(resourceFolder, sizeof(resourceFolder), "%s/resources", path) <
+           (int)sizeof(resourceFolder);
+}
 
 static int loadCore(void) {
     if (core.handle) return 1;
-    Dl_info info;
-    if (!dladdr((void*)&loadCore, &info) || !info.dli_fname) return 0;
     char path[PATH_MAX];
-    strncpy(path, info.dli_fname, sizeof(path) - 1);
-    path[sizeof(path) - 1] = '\0';
-    char* slash = strrchr(path, '/');
-    const char* file = "pythonfmu-export.so";
-    if (!slash || (size_t)(slash - path) + 1 + strlen(file) >= sizeof(path)) return 0;
-    strcpy(slash + 1, file);
-    core.handle = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+    if (snprintf(path, sizeof(path), "%s/%s", binaryFolder, CORE_FILE) >= (int)sizeof(path))
+        return 0;
+    core.handle = openCore(path);
     if (!core.handle) return 0;
-#define LOAD(field, name) core.field = (void*)symbol(name); if (!core.field) return 0;
+#define LOAD(field, name) \
+    core.field = (void*)librarySymbol(core.handle, name); if (!core.field) return 0;
     LOAD(instantiate, "fmi2Instantiate")
     LOAD(freeInstance, "fmi2FreeInstance")
     LOAD(setDebugLogging, "fmi2SetDebugLogging")
@@ -149,6 +222,67 @@ static fmi2Status finish(Shim* s, fmi2Status status) {
 
 #define FORWARD(c, call) { BEGIN(c) return finish(s, call); }
 
+/*
+ * pythonfmu 0.7.0's fmi2Instantiate (findClass in its PySlaveInstance.cpp) imports the
+ * model module and then calls Py_DECREF on PyModule_GetDict(module), which is a borrowed
+ * reference: every instantiation takes from the module's globals dict one reference that
+ * nobody owns. Measured in a Python host: the dict's reference count minus the number of
+ * objects referring to it drops by one per fmi2Instantiate. The dict is then freed while
+ * the module and its functions still use it (at the latest while the interpreter shuts
+ * down), and the freed memory is written to: the heap corruption behind the aborts at
+ * process exit ("corrupted double-linked list" in a few percent of plain fmpy processes,
+ * crashes of the Compliance Checker in Py_FinalizeEx). The shim gives that reference back
+ * after each instantiation that imported the module (an import that failed leaves no
+ * module, and findClass then dropped nothing). tests/test_embedding.py holds the balance.
+ */
+static void balanceModuleGlobals(void) {
+    static char module[256];
+    if (!module[0]) {
+        char path[PATH_MAX];
+        if (snprintf(path, sizeof(path), "%s/slavemodule.txt", resourceFolder) >=
+            (int)sizeof(path))
+            return;
+        FILE* file = fopen(path, "r");
+        if (!file) return;
+        if (!fgets(module, sizeof(module), file)) module[0] = 0;
+        fclose(file);
+        module[strcspn(module, "\r\n")] = 0;
+        if (!module[0]) return;
+    }
+    int (*ensure)(void) = (int (*)(void))pythonSymbol("PyGILState_Ensure");
+    void (*release)(int) = (void (*)(int))pythonSymbol("PyGILState_Release");
+    void* (*modules)(void) = (void* (*)(void))pythonSymbol("PyImport_GetModuleDict");
+    void* (*item)(void*, const char*) =
+        (void* (*)(void*, const char*))pythonSymbol("PyDict_GetItemString");
+    void* (*globals)(void*) = (void* (*)(void*))pythonSymbol("PyModule_GetDict");
+    void (*incref)(void*) = (void (*)(void*))pythonSymbol("Py_IncRef");
+    void (*clear)(void) = (void (*)(void))pythonSymbol("PyErr_Clear");
+    if (!ensure || !release || !modules || !item || !globals || !incref || !clear) return;
+    int gil = ensure();
+    void* loaded = item(modules(), module);
+    void* dict = loaded ? globals(loaded) : NULL;
+    if (dict) incref(dict);
+    else clear();
+    release(gil);
+}
+
+#ifndef _WIN32
+/* Where embed_python reports to: the host's logger, for the instance being made. */
+typedef struct {
+    const fmi2CallbackFunctions* functions;
+    fmi2String instanceName;
+    fmi2Boolean loggingOn;
+} EmbedSink;
+
+static void embedLog(void* env, int status, const char* message) {
+    EmbedSink* sink = (EmbedSink*)env;
+    if (!sink->functions->logger || (status < fmi2Warning && !sink->loggingOn)) return;
+    sink->functions->logger(sink->functions->componentEnvironment, sink->instanceName,
+                            (fmi2Status)status, status >= fmi2Error ? "logStatusError" : "logAll",
+                            "%s", message);
+}
+#endif
+
 const char* fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 const char* fmi2GetVersion(void) { return fmi2Version; }
 
@@ -157,12 +291,20 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                               const fmi2CallbackFunctions* functions, fmi2Boolean visible,
                               fmi2Boolean loggingOn) {
     if (!functions || !instanceName) return NULL;
-    if (!loadCore()) {
-        const char* why = dlerror();
+    if (!findFolders()) {
         if (functions->logger)
             functions->logger(functions->componentEnvironment, instanceName, fmi2Fatal,
-                              "logStatusFatal", "cannot load pythonfmu-export.so: %s",
-                              why ? why : "missing library or symbol");
+                              "logStatusFatal", "cannot locate the FMU's binaries folder");
+        return NULL;
+    }
+#ifndef _WIN32
+    EmbedSink sink = {functions, instanceName, loggingOn};
+    if (!embed_python(resourceFolder, embedLog, &sink)) return NULL;
+#endif
+    if (!loadCore()) {
+        if (functions->logger)
+            functions->logger(functions->componentEnvironment, instanceName, fmi2Fatal,
+                              "logStatusFatal", "cannot load %s: %s", CORE_FILE, loadError());
         return NULL;
     }
     Shim* s = (Shim*)calloc(1, sizeof(Shim));
@@ -176,6 +318,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     s->worst = fmi2OK;
     s->core = core.instantiate(instanceName, fmuType, fmuGUID, fmuResourceLocation, &s->mine,
                                visible, fmi2True);
+    balanceModuleGlobals();
     if (!s->core || s->worst >= fmi2Error) {
         if (s->core) core.freeInstance(s->core);
         free(s->name);
