@@ -8,12 +8,17 @@ Each folder ``fmus/<package>/`` holding an FMU script ``<ClassName>.py`` becomes
 2. modelDescription.xml is completed from the variables' metadata: an SI unit with a
    UnitDefinition for every Real, min/max where the model bounds them, and the outputs
    as InitialUnknowns.
-3. The FMU's readme becomes ``documentation/index.html``; ``resources/requirements.txt``
-   lists the third-party imports for ``pythonfmu deploy``.
-4. The linux64 binary is replaced by the status shim (``fmus/common/status_shim.c``,
-   compiled here with the system C compiler) in front of pythonfmu's binary, so that
-   logged errors are returned as fmi2Error (see the shim's header). The win64 binary
-   is pythonfmu's own: there, errors are reported as fmi2Fatal.
+3. The FMU's readme, rendered from Markdown, becomes ``documentation/index.html``;
+   ``resources/requirements.txt`` lists the third-party imports for ``pythonfmu deploy``
+   and ``resources/embedded_python.txt`` the Python version, the building interpreter
+   and those imports, for the shim's choice of interpreter.
+4. The linux64 binary is replaced by our shim (``fmus/common/status_shim.c`` and
+   ``python_embed.c``, compiled here with the system C compiler) in front of pythonfmu's
+   binary: in a host that is not Python it finds, loads and initialises a fitting Python
+   itself, and it returns logged errors as fmi2Error (see the shim's header). The win64
+   binary is the same status shim cross-compiled with mingw-w64 (where
+   ``x86_64-w64-mingw32-gcc`` is installed; without it the FMU has no win64 binary,
+   rather than pythonfmu's own, which reports errors as fmi2Fatal).
 5. The C sources of a package (``fmus/<package>/*.c``: rover_planar's compiled
    internal-step loop) are compiled for linux64 into ``resources/<package>/<name>.so``,
    next to the module that loads them; elsewhere that module falls back to its Python
@@ -21,7 +26,8 @@ Each folder ``fmus/<package>/`` holding an FMU script ``<ClassName>.py`` becomes
    place in the source tree (``build_in_place``, git-ignored).
 
 An FMU is rebuilt only when the SHA-256 of its sources (package files, fmus/common,
-this file, pythonfmu's version) differs from the one recorded next to it; ``ensure_fmu``
+this file, pythonfmu's version, the building interpreter, whether a win64 cross compiler
+is there) differs from the one recorded next to it; ``ensure_fmu``
 is what every user of the FMUs calls, so no separate build step is ever needed.
 """
 import argparse
@@ -268,9 +274,32 @@ def complete_model_description(xml_bytes, meta):
 
 
 def _readme_html(readme, title):
-    text = readme.read_text(encoding="utf-8") if readme.exists() else f"{title}\n"
-    return (f"<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{html.escape(title)}"
-            f"</title></head>\n<body><pre>{html.escape(text)}</pre></body></html>\n")
+    """``documentation/index.html`` of an FMU: its readme rendered from Markdown (tables
+    and code blocks included) into a standalone page. A link to a file that is not in
+    the FMU (the project's docs) keeps its text and names the file in the project's
+    source instead of pointing nowhere; web links stay links."""
+    import markdown
+
+    text = readme.read_text(encoding="utf-8") if readme.exists() else f"# {title}\n"
+    body = etree.fromstring(
+        f"<body>{markdown.markdown(text, extensions=['tables', 'fenced_code'])}</body>",
+        etree.HTMLParser()).find("body")
+    for link in body.iter("a"):
+        href = link.get("href", "")
+        if not re.match(r"^(https?:|mailto:|#)", href):
+            source = (readme.parent / href).resolve()
+            where = source.relative_to(ROOT) if source.is_relative_to(ROOT) else href
+            link.tag = "span"
+            link.attrib.clear()
+            named = "" if (link.text or "").strip() == str(where) else f"{where} "
+            link.tail = f" ({named}in the project's source){link.tail or ''}"
+    content = "".join(etree.tostring(child, encoding="unicode", method="html")
+                      for child in body)
+    return ("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
+            f"<title>{html.escape(title)}</title>\n<style>body{{font-family:sans-serif;"
+            "max-width:60em;margin:2em auto;line-height:1.4}}table{{border-collapse:collapse}}"
+            "td,th{{border:1px solid #aaa;padding:2px 6px}}code,pre{{background:#f4f4f4}}"
+            f"</style></head>\n<body>\n{content}\n</body></html>\n")
 
 
 def _requirements(package_dir):

@@ -92,3 +92,29 @@ def test_fmus_are_self_contained(fresh_python, tmp_path):
                          env={k: v for k, v in os.environ.items() if k != "PYTHONPATH"})
     assert run.returncode == 0, run.stdout + run.stderr
     assert run.stdout.count("ran ") == len(paths)
+
+
+@pytest.mark.parametrize("model", sorted(fmu_scripts()))
+def test_documentation_is_the_readme_as_html_with_no_link_out_of_the_fmu(model):
+    """documentation/index.html renders the readme (headings, tables, code), and every
+    relative link or image in it points at a file inside the FMU."""
+    import posixpath
+    import zipfile
+
+    from lxml import etree
+
+    with zipfile.ZipFile(ensure_fmu(model)) as fmu:
+        names = set(fmu.namelist())
+        page = etree.fromstring(fmu.read("documentation/index.html"), etree.HTMLParser())
+    readme = fmu_scripts()[model].parent / "readme.md"
+    first_heading = next(line for line in readme.read_text().splitlines()
+                         if line.startswith("#")).lstrip("# ").strip()
+    assert page.findtext(".//title") == model
+    assert "".join(page.find(".//h1").itertext()).strip() == first_heading
+    assert page.find(".//table") is not None  # every readme has its variables' tables
+    assert "| ---" not in etree.tostring(page, encoding="unicode")  # no raw Markdown table
+    for element, attribute in (("a", "href"), ("img", "src"), ("link", "href")):
+        for node in page.iter(element):
+            target = node.get(attribute, "")
+            if target and not target.startswith(("http:", "https:", "mailto:", "#")):
+                assert posixpath.normpath(f"documentation/{target}") in names, target
