@@ -27,7 +27,6 @@ import numpy as np
 
 from cosim import master
 from cosim.build import ensure_fmu, fmu_scripts
-from cosim.fmi_host import exit_without_teardown
 
 START_TIME = 0.0
 STOP_TIME = 5.0    # s
@@ -185,4 +184,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    exit_without_teardown(main())  # (the FMUs' teardown, see cosim.fmi_host)
+    sys.exit(main())

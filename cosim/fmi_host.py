@@ -4,8 +4,6 @@ It resolves variable names to value references once, groups set/get calls by typ
 and keeps the instance's log messages (so a failing call can be reported with the
 FMU's own words). Used by the master and the tests.
 """
-import os
-import sys
 from ctypes import byref
 from functools import lru_cache
 
@@ -17,29 +15,6 @@ from fmpy.logging import addLoggerProxy
 
 STATUS_NAMES = ("ok", "warning", "discard", "error", "fatal", "pending")
 
-
-def exit_without_teardown(code):
-    """Leave the process with exit status ``code`` after flushing stdout and stderr,
-    without the C-level exit handlers.
-
-    Why: in a process that has run the pythonfmu FMUs, the exit handlers intermittently
-    abort with a heap corruption ("corrupted double-linked list", SIGABRT, exit status
-    134) after pythonfmu's static objects are torn down behind the finalized interpreter
-    (cf. NTNU-IHB/PythonFMU issue 228); measured on this machine in 2 to 4 % of the
-    exits of a short co-simulation through the FMUs, both before and after the compiled
-    hot paths, never with the in-process coupling. The backtrace ends in libgfortran's
-    finalizer, which finds the damaged heap. A command whose results are written and
-    closed loses nothing by skipping that teardown; a script that checks its exit status
-    would otherwise see a failure in a few percent of good runs.
-
-    Parameters
-    ----------
-    code : int
-        Exit status.
-    """
-    sys.stdout.flush()
-    sys.stderr.flush()
-    os._exit(code)
 
 #: Log messages by instance name. fmpy's logger proxy (which formats the variadic
 #: message) holds one Python logger per process, so a single logger dispatches by the

@@ -18,7 +18,6 @@ if __package__ in (None, ""):
 
 from cosim import master  # noqa: E402
 from cosim.experiment_report import paper_value  # noqa: E402
-from cosim.fmi_host import exit_without_teardown  # noqa: E402
 from cosim.run import save  # noqa: E402
 
 #: (surface, speed [m/h]) of the paper's cases, in its order.
@@ -100,4 +99,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    exit_without_teardown(main())  # (the FMUs' teardown, see cosim.fmi_host)
+    sys.exit(main())

@@ -15,7 +15,6 @@ if __package__ in (None, ""):  # run as a script: make the project importable
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from cosim import master, results, ssp  # noqa: E402
-from cosim.fmi_host import exit_without_teardown  # noqa: E402
 
 DEFAULT_OUT = "results"
 
@@ -190,4 +189,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    exit_without_teardown(main())  # (the FMUs' teardown, see cosim.fmi_host)
+    sys.exit(main())

@@ -13,16 +13,3 @@ from cosim.build import build_in_place, fmu_scripts  # noqa: E402
 for _script in fmu_scripts().values():
     build_in_place(_script.parent)
 
-
-def pytest_sessionfinish(session, exitstatus):
-    session.config.lunar_exit_status = int(exitstatus)
-
-
-def pytest_unconfigure(config):
-    """After the summary: leave without the C-level teardown, which intermittently
-    aborts a process that ran the pythonfmu FMUs (cosim.fmi_host.exit_without_teardown);
-    the exit status stays pytest's."""
-    status = getattr(config, "lunar_exit_status", None)
-    if status is not None:
-        from cosim.fmi_host import exit_without_teardown
-        exit_without_teardown(status)

@@ -13,11 +13,10 @@ optionally with the FMUs of another build.
 """
 import json
 import os
+import re
 import shutil
-import signal
 import subprocess
 import sys
-import sysconfig
 from pathlib import Path
 
 import numpy as np
@@ -263,11 +262,9 @@ def test_fmpy_simulate_ssp_starts_its_connectors_at_zero(engine_ssp, tmp_path):
 
 
 # -- the ecos command-line engine (the README example) -----------------------------------
-def libpython():
-    """Path of the running Python's shared library, or None for a static build."""
-    name = sysconfig.get_config_var("INSTSONAME") or sysconfig.get_config_var("LDLIBRARY")
-    path = Path(sysconfig.get_config_var("LIBDIR") or "") / (name or "")
-    return path if name and name.endswith((".so", ".so.1.0")) and path.is_file() else None
+#: What the README's recipe runs the ecos program with: no LD_PRELOAD, no PYTHONPATH, no
+#: active environment; the FMUs find their Python themselves (fmus/common/python_embed.c).
+BARE_ENV = {"PATH": "/usr/bin:/bin", "HOME": os.environ.get("HOME", "/root")}
 
 
 def ecos_command(tmp_path):
@@ -279,13 +276,11 @@ def ecos_command(tmp_path):
     return exe
 
 
-def run_ecos_cli(exe, ssp_path, cwd, preload):
-    env = dict(os.environ)
-    if preload:
-        env["LD_PRELOAD"] = str(preload)
+def run_ecos_cli(exe, ssp_path, cwd, extra_env=None):
     cmd = [str(exe), "simulate", "--path", str(ssp_path), "--stepSize", repr(STEP),
            "--stopTime", repr(STOP), "--parameterSet", COMPARED, "--logLevel", "debug"]
-    return subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=600)
+    return subprocess.run(cmd, cwd=cwd, env={**BARE_ENV, **(extra_env or {})},
+                          capture_output=True, text=True, timeout=600)
 
 
 def read_ecos_csv(path):
@@ -296,19 +291,17 @@ def read_ecos_csv(path):
     return {h.split("[")[0]: data[:, j] for j, h in enumerate(header)}
 
 
-@pytest.mark.skipif(libpython() is None, reason="this Python has no shared libpython to preload")
-def test_ecos_command_line_engine_with_preloaded_libpython(engine_ssp, runs, tmp_path):
-    """The README's example: the ecos program is a host that is not Python, so the
-    FMUs' binary finds Python only in a preloaded libpython. Its results equal ecospy's
-    (the same engine) to the CSV's 6 decimals. It crashes in the interpreter's
-    finalization after writing the CSV (docs/interoperability.md), so a SIGSEGV after
-    "Wrote CSV data" is accepted and nothing else is."""
+def test_ecos_command_line_engine_in_a_bare_environment(engine_ssp, runs, tmp_path):
+    """The README's example: the ecos program is a host that is not Python, started with
+    a bare environment. It exits 0, and its results equal ecospy's (the same engine) to
+    the CSV's 6 decimals."""
     exe = ecos_command(tmp_path)
-    proc = run_ecos_cli(exe, engine_ssp, tmp_path, libpython())
-    assert proc.returncode in (0, -signal.SIGSEGV), proc.stderr[-3000:] + proc.stdout[-3000:]
+    proc = run_ecos_cli(exe, engine_ssp, tmp_path)
+    assert proc.returncode == 0, proc.stderr[-3000:] + proc.stdout[-3000:]
     log = proc.stdout + proc.stderr
     assert "Wrote CSV data" in log and "fmi2Fatal" not in log and "fmi2Error" not in log
     csv = read_ecos_csv(tmp_path / f"{engine_ssp.stem}.csv")
+    assert np.all(csv["rover::chassis.z"] != 0.0)
     code, out, ecos = runs["ecos"]
     assert code == 0, out[-3000:]
     for j, name in enumerate(NAMES):
@@ -316,13 +309,17 @@ def test_ecos_command_line_engine_with_preloaded_libpython(engine_ssp, runs, tmp
         assert np.max(np.abs(csv[f"rover::{name}"] - expected)) <= 1.5e-6, name
 
 
-def test_ecos_command_line_engine_without_libpython_fails_to_load_the_fmus(engine_ssp, tmp_path):
-    """Without the preload the FMUs cannot load their binary (fmi2Fatal, "undefined
-    symbol") and Ecos 0.7.2 still exits 0: the README tells users to check the log."""
+def test_ecos_command_line_engine_without_a_fitting_python_says_why(engine_ssp, tmp_path):
+    """When no interpreter fits, every FMU fails fmi2Instantiate with what it tried and
+    the fix. Ecos 0.7.2 shows FMU messages only at debug level and exits 0 regardless, so
+    the shim also writes the message to stderr, where the user sees it."""
     exe = ecos_command(tmp_path)
-    proc = run_ecos_cli(exe, engine_ssp, tmp_path, None)
-    log = proc.stdout + proc.stderr
-    assert "cannot load pythonfmu-export.so" in log and "undefined symbol" in log
+    proc = run_ecos_cli(exe, engine_ssp, tmp_path, {"LUNAR_FMU_PYTHON": "/no/python3"})
+    for model in ("TerrainProfile", "WheelSoil", "RoverPlanar"):
+        assert re.search(rf"FMU \S*{model}\S*/resources: no usable Python 3\.\d+",
+                         proc.stderr), (model, proc.stderr[-3000:])
+    assert "LUNAR_FMU_PYTHON: /no/python3 does not exist" in proc.stderr
+    assert "Fix: export LUNAR_FMU_PYTHON=" in proc.stderr
 
 
 def compare(step, fmu_folder=None):
@@ -365,8 +362,3 @@ if __name__ == "__main__":
         t, y = globals()[f"run_{engine}"](Path(path), set_name, float(step))
         np.savez(out, t=t, y=y)
         print(json.dumps({"engine": engine, "rows": len(t)}), flush=True)
-        # The results are complete. Leave without the interpreter's teardown: with the
-        # engines' native libraries and pythonfmu's binary loaded it intermittently aborts
-        # with a heap corruption ("corrupted double-linked list", cf. NTNU-IHB/PythonFMU
-        # issue 228), which is not what these tests are about.
-        os._exit(0)
