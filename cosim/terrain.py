@@ -13,6 +13,7 @@ Writes, into DIR:
   garbled fit, for the upland the SP-8023 "rough" curve.
 """
 import argparse
+import math
 import sys
 from pathlib import Path
 
@@ -67,6 +68,42 @@ def plot_profile(path, profile, title):
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+def band_variance(model, n_from, n_to):
+    """Integral of a band-extended PSD model over [n_from, n_to] [m^2].
+
+    Parameters
+    ----------
+    model : terrain_profile.psd.PsdModel
+        The PSD model G(n) [m^3].
+    n_from, n_to : float
+        Integration limits [cycles/m], 0 < n_from < n_to.
+
+    Returns
+    -------
+    float
+        Profile height variance carried by that band [m^2].
+
+    References
+    ----------
+    Variance = integral of the one-sided PSD (Parseval; ISO 8608). Here, outside the
+    FMU, so that the TerrainProfile FMU does not need scipy.
+    """
+    from scipy.integrate import quad
+
+    if not (math.isfinite(n_from) and math.isfinite(n_to) and 0.0 < n_from < n_to):
+        raise ValueError(f"frequency band [{n_from}, {n_to}] cycles/m is out of range: "
+                         "must be finite with 0 < n_from < n_to")
+
+    def integrand(u):  # in ln n, where every model is smooth and of moderate slope
+        n = math.exp(u)
+        return float(model(n)) * n
+
+    edges = sorted({math.log(n_from), math.log(n_to),
+                    *(math.log(e) for e in (model.n_low, model.n_high) if n_from < e < n_to)})
+    return sum(quad(integrand, a, b, limit=200, epsabs=0.0, epsrel=1e-10)[0]
+               for a, b in zip(edges[:-1], edges[1:]))
 
 
 def section_periodogram(profile):

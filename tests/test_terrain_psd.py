@@ -4,6 +4,7 @@ import math
 import numpy as np
 import pytest
 
+from cosim.terrain import band_variance
 from terrain_profile import psd
 
 
@@ -87,14 +88,14 @@ def test_band_extension_plateau_below_and_tangent_power_law_above(model):
 def test_variance_integral_matches_closed_forms_of_the_extensions():
     model = psd.ROUGH_UPLAND
     g_low = float(model.formula(model.n_low))
-    assert model.variance(1e-4, 1e-3) == pytest.approx(g_low * 9e-4, rel=1e-9)
+    assert band_variance(model, 1e-4, 1e-3) == pytest.approx(g_low * 9e-4, rel=1e-9)
     g_hi, s = float(model.formula(model.n_high)), float(model.log_slope(model.n_high))
     hi = model.n_high
     closed = g_hi * hi / (s + 1.0) * ((10.0 / hi) ** (s + 1.0) - (5.0 / hi) ** (s + 1.0))
-    assert model.variance(5.0, 10.0) == pytest.approx(closed, rel=1e-9)
+    assert band_variance(model, 5.0, 10.0) == pytest.approx(closed, rel=1e-9)
     # across both band edges it is additive
-    whole = model.variance(1e-3, 10.0)
-    parts = model.variance(1e-3, 0.1) + model.variance(0.1, 10.0)
+    whole = band_variance(model, 1e-3, 10.0)
+    parts = band_variance(model, 1e-3, 0.1) + band_variance(model, 0.1, 10.0)
     assert whole == pytest.approx(parts, rel=1e-9)
 
 
@@ -106,4 +107,4 @@ def test_bad_frequency_raises(bad):
 
 def test_bad_band_raises():
     with pytest.raises(ValueError, match=r"frequency band \[1.0, 0.5\]"):
-        psd.SMOOTH_MARE.variance(1.0, 0.5)
+        band_variance(psd.SMOOTH_MARE, 1.0, 0.5)

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 from scipy.signal import periodogram
 
+from cosim.terrain import band_variance
 from terrain_profile import psd, synthesis
 
 MODELS = list(psd.MODELS.values())
@@ -63,7 +64,7 @@ def test_rms_matches_the_integral_of_the_psd(model):
     n_intervals = round(length / dx)
     rms = np.mean([np.std(synthesis.synthesize(model, length, n_intervals, seed))
                    for seed in range(4)])
-    expected = math.sqrt(model.variance(1.0 / length, 0.5 / dx))
+    expected = math.sqrt(band_variance(model, 1.0 / length, 0.5 / dx))
     assert rms == pytest.approx(expected, rel=0.05)
 
 
@@ -76,7 +77,7 @@ def test_short_profile_variance_is_the_discrete_sum():
     phi_nyquist = synthesis.random_phases(a.size, 3)[-1]
     discrete = np.sum(a[:-1] ** 2) / 2.0 + (a[-1] * math.cos(phi_nyquist)) ** 2
     assert np.mean(h ** 2) == pytest.approx(discrete, rel=1e-12)
-    assert math.sqrt(discrete / model.variance(0.1, 10.0)) == pytest.approx(1.64, abs=0.01)
+    assert math.sqrt(discrete / band_variance(model, 0.1, 10.0)) == pytest.approx(1.64, abs=0.01)
 
 
 def test_same_seed_same_profile_and_different_seed_different_profile():

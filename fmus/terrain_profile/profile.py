@@ -32,15 +32,18 @@ preserving PCHIP (Fritsch-Carlson) over the whole grid (no overshoot at the obst
 corners, which are rounded within one sample interval of each corner). The slope
 angle is atan of the cubic's derivative, so height and slope always agree.
 Queries use the precomputed cubic coefficients, an O(1) index on the uniform grid
-and plain float arithmetic (see benchmarks/bench_terrain.py for the cost).
+and plain float arithmetic (see benchmarks/bench_terrain.py for the cost). The
+coefficients come from :mod:`terrain_profile.piecewise_cubic` (numpy alone): PCHIP as
+scipy.interpolate.PchipInterpolator to the last bit, the clamped spline as
+scipy.interpolate.CubicSpline to round-off.
 """
 import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.interpolate import CubicSpline, PchipInterpolator
-
 from terrain_profile import obstacles, psd, synthesis
+from terrain_profile.piecewise_cubic import clamped_spline_slopes, hermite_coefficients, \
+    pchip_slopes
 
 #: Surface codes of the ``surface`` parameter (room for more: add a code here).
 SURFACES = {0: "flat", 1: "smooth_mare", 2: "rough_mare", 3: "rough_upland",
@@ -312,7 +315,7 @@ class Profile:
 
         References
         ----------
-        Piecewise cubic of :mod:`scipy.interpolate` (module docstring).
+        Piecewise cubic of :mod:`terrain_profile.piecewise_cubic` (module docstring).
         """
         if not 0.0 <= x <= self.x_end:
             if x < 0.0:
@@ -413,10 +416,11 @@ def build_profile(surface=0, seed=0, length=DEFAULT_LENGTH, resolution=DEFAULT_R
     x0 = run_in - n_before * dx
     knots = x0 + np.arange(heights.size) * dx
     if name in psd.MODELS or name == "landing_area":
-        curve = CubicSpline(knots[n_before:], section, bc_type="clamped")
-        c = np.concatenate((np.zeros((4, n_before)), curve.c), axis=1)
+        curve = hermite_coefficients(knots[n_before:], section,
+                                     clamped_spline_slopes(section, dx))
+        c = np.concatenate((np.zeros((4, n_before)), curve), axis=1)
     else:
-        c = PchipInterpolator(knots, heights).c
+        c = hermite_coefficients(knots, heights, pchip_slopes(knots, heights))
     coefficients = tuple(map(tuple, c.T.tolist()))
     rms = float(np.std(section[:-1]))
     return Profile(name, x0, dx, heights, run_in + length, run_in, rms, coefficients)

@@ -306,38 +306,6 @@ class PsdModel:
             g = np.where(above, g * (n / self.n_high) ** slope, g)
         return g
 
-    def variance(self, n_from, n_to):
-        """Integral of the band-extended G over [n_from, n_to] [m^2].
-
-        Parameters
-        ----------
-        n_from, n_to : float
-            Integration limits [cycles/m], 0 < n_from < n_to.
-
-        Returns
-        -------
-        float
-            Profile height variance carried by that band [m^2].
-
-        References
-        ----------
-        Variance = integral of the one-sided PSD (Parseval; ISO 8608).
-        """
-        from scipy.integrate import quad
-
-        if not (math.isfinite(n_from) and math.isfinite(n_to) and 0.0 < n_from < n_to):
-            raise ValueError(f"frequency band [{n_from}, {n_to}] cycles/m is out of range: "
-                             "must be finite with 0 < n_from < n_to")
-        # Integrate in ln n, where every model is smooth and of moderate slope.
-        def integrand(u):
-            n = math.exp(u)
-            return float(self(n)) * n
-
-        edges = sorted({math.log(n_from), math.log(n_to),
-                        *(math.log(e) for e in (self.n_low, self.n_high) if n_from < e < n_to)})
-        return sum(quad(integrand, a, b, limit=200, epsabs=0.0, epsrel=1e-10)[0]
-                   for a, b in zip(edges[:-1], edges[1:]))
-
 
 SMOOTH_MARE = PsdModel("smooth_mare", partial(sp8023_mare_psd, curve="smooth"),
                        partial(sp8023_mare_log_slope, curve="smooth"),
