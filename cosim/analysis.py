@@ -12,11 +12,37 @@ import numpy as np
 G0 = 9.80665
 
 
-def amplitude_spectrum(x, dt, window="hann"):
+def hann_window(n):
+    """The periodic Hann window w_k = (1 - cos(2 pi k / n)) / 2, k = 0 .. n-1 [1]
+    (for spectral analysis: the DFT-even form).
+
+    Computed as scipy.signal.get_window("hann", n) computes it, to the last bit (cosine
+    of linspace(-pi, pi, n + 1), the last point dropped), without importing scipy.signal
+    (about 0.6 s).
+
+    Parameters
+    ----------
+    n : int
+        Number of samples [1], >= 2.
+
+    Returns
+    -------
+    numpy.ndarray
+        The window [1].
+
+    References
+    ----------
+    Harris, "On the use of windows for harmonic analysis with the discrete Fourier
+    transform", Proc. IEEE 66:51 (1978): DFT-even windows; the cos^2 (Hann) window.
+    """
+    return (0.5 + 0.5 * np.cos(np.linspace(-np.pi, np.pi, n + 1)))[:-1]
+
+
+def amplitude_spectrum(x, dt):
     """One-sided amplitude spectrum of a uniformly sampled signal.
 
-    A(f_k) = 2 |X_k| / sum(w), X = rfft(w (x - mean x)); the DC and (for even length)
-    Nyquist bins are not doubled. With the coherent-gain normalisation ``sum(w)`` a
+    A(f_k) = 2 |X_k| / sum(w), X = rfft(w (x - mean x)) with the Hann window w
+    (:func:`hann_window`); the DC and (for even length) Nyquist bins are not doubled. With the coherent-gain normalisation ``sum(w)`` a
     sine of amplitude A whose frequency falls on a bin has A(f) = A.
 
     Parameters
@@ -25,8 +51,6 @@ def amplitude_spectrum(x, dt, window="hann"):
         Signal samples [any unit].
     dt : float
         Sample interval [s], > 0.
-    window : str
-        Window name understood by scipy.signal.get_window (default "hann").
 
     Returns
     -------
@@ -48,9 +72,7 @@ def amplitude_spectrum(x, dt, window="hann"):
         raise ValueError(f"sample interval {dt} s is out of range: must be > 0")
     if not np.all(np.isfinite(x)):
         raise ValueError("signal contains NaN or infinite samples")
-    from scipy import signal  # here: importing scipy.signal takes about 1 s
-
-    w = signal.get_window(window, x.size)
+    w = hann_window(x.size)
     spectrum = np.abs(np.fft.rfft(w * (x - x.mean()))) / w.sum()
     spectrum[1:] *= 2.0
     if x.size % 2 == 0:

@@ -1,8 +1,14 @@
 """Spectrum, dominant frequency, peak and RMS on synthetic signals."""
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from cosim import analysis
+
+ROOT = Path(__file__).resolve().parent.parent
 
 
 @pytest.mark.parametrize("amplitude, frequency", [(1.0, 0.5), (0.3, 2.25), (5.0, 7.0)])
@@ -48,3 +54,18 @@ def test_peak_and_rms_of_a_sine():
 def test_bad_signals_are_rejected(x, dt, message):
     with pytest.raises(ValueError, match=message):
         analysis.amplitude_spectrum(x, dt)
+
+
+@pytest.mark.parametrize("n", [2, 5, 10810, 5405])
+def test_hann_window_is_scipys_bit_for_bit(n):
+    from scipy.signal import get_window
+    np.testing.assert_array_equal(analysis.hann_window(n), get_window("hann", n))
+
+
+def test_spectrum_does_not_import_scipy():
+    code = ("import sys, numpy as np; from cosim import analysis; "
+            "analysis.amplitude_spectrum(np.sin(np.arange(100.0)), 0.01); "
+            "print(any(m.split('.')[0] == 'scipy' for m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True, cwd=ROOT)
+    assert out.stdout.strip() == "False"
