@@ -93,7 +93,7 @@ def run_sweep(spec, out, runner=None, workers=None, scheduler=None, retry_failed
         Output folder (created).
     runner : callable, optional
         ``runner(parameters, folder) -> summary dict`` with methods ``version()``,
-        ``prepare()`` and ``check(spec)``; default CaseRunner(spec.backend).
+        ``prepare()`` and ``check(spec)``; default CaseRunner(spec.backend, spec.outputs).
     workers : int, optional
         Local worker processes (default: one per CPU).
     scheduler : str, optional
@@ -105,7 +105,7 @@ def run_sweep(spec, out, runner=None, workers=None, scheduler=None, retry_failed
     """
     if scheduler is None:
         LocalPool.check_workers(workers)
-    runner = runner or CaseRunner(spec.backend)
+    runner = runner or CaseRunner(spec.backend, spec.outputs)
     runner.prepare()
     runner.check(spec)
     out = Path(out)

@@ -46,19 +46,27 @@ class PoolError(RuntimeError):
 # -- the run function ------------------------------------------------------------------
 class CaseRunner:
     """Runs one case with ``cosim.master.simulate`` and writes its folder with
-    ``cosim.run.save`` (timeseries.csv, summary.json, the PNGs), as the command line does.
+    ``cosim.run.save`` (timeseries.csv, summary.json, the PNGs, as ``outputs`` says), as
+    the command line does.
 
     Parameters
     ----------
     backend : str
         "fmi" (the built FMUs through fmpy) or "direct" (the FMU classes in-process).
+    outputs : str
+        What each run writes, a key of ``cosim.results.OUTPUTS`` ("all", "data",
+        "summary").
     """
 
-    def __init__(self, backend="fmi"):
+    def __init__(self, backend="fmi", outputs="all"):
         if backend not in experiment_spec.BACKENDS:
             raise ValueError(f"backend {backend!r} is unknown: valid backends are "
                              f"{', '.join(experiment_spec.BACKENDS)}")
+        if outputs not in experiment_spec.OUTPUTS:
+            raise ValueError(f"outputs {outputs!r} is unknown: valid are "
+                             f"{', '.join(experiment_spec.OUTPUTS)}")
         self.backend = backend
+        self.outputs = outputs
 
     def version(self):
         """SHA-256 over the FMUs' source hashes and the master's modules."""
@@ -98,7 +106,7 @@ class CaseRunner:
         except master.SimulationFailed as exc:
             results.write_csv(exc.result, Path(folder) / "timeseries.csv")
             raise
-        return run.save(result, Path(folder))
+        return run.save(result, Path(folder), self.outputs)
 
 
 # -- worker side -----------------------------------------------------------------------

@@ -7,6 +7,7 @@ are the full factorial of the levels.
     name = "paper_study"          # default: the file name without .toml
     description = "..."
     backend = "fmi"               # "fmi" (the built FMUs, default) or "direct" (in-process)
+    outputs = "all"               # per run: "all" (default), "data" (no plots), "summary"
     max_runs = 1000               # refuse a larger factorial (default 10000)
 
     [fixed]                       # values shared by every run
@@ -42,6 +43,7 @@ except ModuleNotFoundError:  # Python 3.10: the same parser from PyPI (see pypro
     import tomli as tomllib
 
 from cosim import master
+from cosim.results import OUTPUTS
 
 CASE_FIELDS = ("surface", "speed", "length", "seed", "step", "soil")
 GROUP_INSTANCES = tuple(master.INSTANCES) + ("wheels",)
@@ -50,7 +52,7 @@ BACKENDS = ("fmi", "direct")
 DEFAULT_MAX_RUNS = 10_000
 MAX_SEED = 2**31 - 1  # the FMI Integer range
 TABLES = ("experiment", "fixed", "factors")
-EXPERIMENT_KEYS = ("name", "description", "backend", "max_runs")
+EXPERIMENT_KEYS = ("name", "description", "backend", "max_runs", "outputs")
 #: FMU variables that a Case field sets; the spec must use the field.
 RESERVED = {("terrain", "surface"): "surface", ("terrain", "seed"): "seed",
             ("terrain", "length"): "length", ("rover", "speed_command"): "speed",
@@ -98,6 +100,7 @@ class Spec:
     fixed: dict
     factors: tuple
     text: str = ""
+    outputs: str = "all"
 
     @property
     def n_runs(self):
@@ -244,6 +247,10 @@ def parse(text, name="experiment", max_runs=None):
     if backend not in BACKENDS:
         raise SpecError(f"[experiment] backend {backend!r} is unknown: valid backends are "
                         f"{', '.join(BACKENDS)}")
+    outputs = head.get("outputs", "all")
+    if outputs not in OUTPUTS:
+        raise SpecError(f"[experiment] outputs {outputs!r} is unknown: valid are "
+                        f"{', '.join(OUTPUTS)}")
     limit = head.get("max_runs", DEFAULT_MAX_RUNS) if max_runs is None else max_runs
     if not isinstance(limit, int) or isinstance(limit, bool) or limit < 1:
         raise SpecError(f"max_runs {limit!r} is out of range: must be an integer >= 1")
@@ -268,7 +275,7 @@ def parse(text, name="experiment", max_runs=None):
     _check_overlap(list(fixed) + [f.name for f in factors])
     spec = Spec(name=head.get("name", name), description=head.get("description", ""),
                 backend=backend, max_runs=limit, fixed=fixed, factors=tuple(factors),
-                text=text)
+                text=text, outputs=outputs)
     if spec.n_runs > limit:
         sizes = " x ".join(f"{len(f.levels)} {f.name}" for f in spec.factors)
         raise SpecError(f"the spec has {spec.n_runs} runs ({sizes}), more than the maximum "

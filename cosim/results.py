@@ -17,6 +17,10 @@ import numpy as np
 from cosim import analysis
 
 WHEELS = (1, 2, 3)
+#: What a run writes into its folder, by name (run.py --outputs, experiment specs).
+OUTPUTS = {"all": "timeseries.csv, summary.json and the four PNGs",
+           "data": "timeseries.csv and summary.json (no plots)",
+           "summary": "summary.json only (for sweeps)"}
 
 
 def analysis_window(result):
@@ -72,11 +76,25 @@ def write_summary(figures, path):
     Path(path).write_text(json.dumps(figures, indent=2) + "\n")
 
 
+#: Resolution of the PNGs [dots per inch]; a 9 in wide figure is 990 pixels wide.
+PLOT_DPI = 110
+#: zlib level of the PNGs: 1 encodes several times faster than matplotlib's 6, for files
+#: about a third larger.
+PNG_COMPRESSION = 1
+
+
 def write_plots(result, figures, folder):
-    """The four PNGs of a run; returns their paths."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    """The four PNGs of a run; returns their paths.
+
+    Drawn with matplotlib's object-oriented API on the Agg canvas (no pyplot), with fixed
+    margins (no layout pass), plain tick labels on the spectrum's log axis (no mathtext)
+    and a fast PNG compression: a third of the former cost. The traces keep all their
+    samples: at 12 samples per pixel column, min/max (M4) decimation saved 0.1 s and,
+    its runs not aligned to the pixel columns, drew spike flanks into neighbouring
+    columns.
+    """
+    from matplotlib.figure import Figure
+    from matplotlib.ticker import FormatStrFormatter, NullFormatter
 
     folder = Path(folder)
     mask = analysis_window(result)
@@ -84,7 +102,14 @@ def write_plots(result, figures, folder):
     title = f"{result.case.surface}, {result.case.speed:g} m/h, seed {result.case.seed}"
     paths = []
 
-    fig, ax = plt.subplots(figsize=(9, 4))
+    def figure(height, rows=1):
+        fig = Figure(figsize=(9, height), dpi=PLOT_DPI)
+        axes = fig.subplots(rows, 1, sharex=True)
+        fig.subplots_adjust(left=0.09, right=0.98, bottom=0.6 / height,
+                            top=1.0 - 0.35 / height, hspace=0.08)
+        return fig, axes
+
+    fig, ax = figure(4)
     ax.plot(t, result["rover.chassis.az_peak"] / analysis.G0, lw=0.5, color="0.6",
             label="peak within each step")
     ax.plot(t, result["rover.chassis.az"] / analysis.G0, lw=0.8, label="mean over each step")
@@ -94,17 +119,19 @@ def write_plots(result, figures, folder):
     paths.append(_save(fig, folder / "acceleration.png"))
 
     f, amp = analysis.amplitude_spectrum(result["rover.chassis.az"][mask], result.case.step)
-    fig, ax = plt.subplots(figsize=(9, 4))
+    fig, ax = figure(4)
     ax.plot(f, amp / analysis.G0, lw=0.8)
     ax.axvline(figures["dominant_frequency_hz"], color="tab:red", ls="--", lw=0.8,
                label=f"dominant {figures['dominant_frequency_hz']:.3g} Hz")
     ax.set(xlabel="frequency [Hz]", ylabel="amplitude [g]", xscale="log",
            title=f"amplitude spectrum of the centroid acceleration (Hann window), {title}")
+    ax.xaxis.set_major_formatter(FormatStrFormatter("%g"))
+    ax.xaxis.set_minor_formatter(NullFormatter())
     ax.set_xlim(f[1], f[-1])
     ax.legend(fontsize=8)
     paths.append(_save(fig, folder / "spectrum.png"))
 
-    fig, ax = plt.subplots(figsize=(9, 4))
+    fig, ax = figure(4)
     for i in WHEELS:
         ax.plot(result[f"rover.query[{i}].x"], result[f"terrain.height[{i}]"] * 1e3, lw=0.8,
                 label=f"ground under wheel {i}")
@@ -112,7 +139,7 @@ def write_plots(result, figures, folder):
     ax.legend(fontsize=8)
     paths.append(_save(fig, folder / "profile.png"))
 
-    fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    fig, axes = figure(6, rows=2)
     for i in WHEELS:
         axes[0].plot(t, result[f"wheel{i}.force.z"], lw=0.6, label=f"wheel {i}")
         axes[1].plot(t, result[f"wheel{i}.force.x"], lw=0.6, label=f"wheel {i}")
@@ -124,8 +151,5 @@ def write_plots(result, figures, folder):
 
 
 def _save(fig, path):
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    import matplotlib.pyplot as plt
-    plt.close(fig)
+    fig.savefig(path, pil_kwargs={"compress_level": PNG_COMPRESSION})
     return path

@@ -2,7 +2,8 @@
 
 Drives the planar half-rover over one surface at one speed with the three FMUs coupled
 by the master (see docs/architecture.md) and writes, into the output folder:
-timeseries.csv, summary.json and the PNG plots acceleration, spectrum, profile, forces.
+timeseries.csv, summary.json and the PNG plots acceleration, spectrum, profile, forces
+(``--outputs data``: no plots; ``--outputs summary``: summary.json only).
 
 Exit codes: 0 done; 1 an FMU failed during the run (results up to then are saved);
 2 bad command line or output folder.
@@ -61,6 +62,10 @@ def build_parser():
     parser.add_argument("--direct", action="store_true",
                         help="couple the models in-process without FMI (for comparison)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
+    parser.add_argument("--outputs", choices=results.OUTPUTS, default="all",
+                        help="what to write: " + "; ".join(
+                            f"{k}: {v}" for k, v in results.OUTPUTS.items())
+                        + " (default all)")
     # -- SSP archives (cosim/ssp.py) --
     parser.add_argument("--ssp", metavar="FILE",
                         help="run a parameter set of an SSP archive of the system (written by "
@@ -127,12 +132,15 @@ def _progress_bar(quiet):
     return update, bar
 
 
-def save(result, folder):
-    """Write CSV, summary and plots; returns the summary."""
-    results.write_csv(result, folder / "timeseries.csv")
+def save(result, folder, outputs="all"):
+    """Write CSV, summary and plots (``outputs``: a key of results.OUTPUTS); returns the
+    summary."""
+    if outputs != "summary":
+        results.write_csv(result, folder / "timeseries.csv")
     figures = results.summary(result)
     results.write_summary(figures, folder / "summary.json")
-    results.write_plots(result, figures, folder)
+    if outputs == "all":
+        results.write_plots(result, figures, folder)
     return figures
 
 
@@ -183,7 +191,7 @@ def main(argv=None):
     finally:
         if bar is not None:
             bar.close()
-    figures = save(result, folder)
+    figures = save(result, folder, args.outputs)
     if not args.quiet:
         print_summary(figures, folder)
     return 0

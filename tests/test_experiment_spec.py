@@ -52,6 +52,18 @@ def test_full_factorial_last_factor_fastest_with_defaults():
     assert runs[0].folder_name.startswith("flat-100mh-seed3-")
 
 
+def test_outputs_default_to_all_and_reach_the_runner(tmp_path):
+    from cosim.experiment_exec import CaseRunner
+    assert parse(SMALL).outputs == "all"
+    spec = spec_with('seed = [1]', head='outputs = "summary"')
+    assert spec.outputs == "summary"
+    runner = CaseRunner(spec.backend, spec.outputs)
+    figures = runner({"surface": "flat", "speed": 400.0, "length": 0.5, "seed": 1,
+                      "step": None, "soil": None, "settings": {}}, tmp_path)
+    assert figures["surface"] == "flat"
+    assert [p.name for p in tmp_path.iterdir()] == ["summary.json"]
+
+
 def test_run_key_is_canonical():
     spec = parse(SMALL)
     reordered = parse(SMALL.replace('surface = ["flat", "smooth_mare"]\n', "")
@@ -102,6 +114,7 @@ def test_bad_factors_are_named(factors, message):
     ("[factor]\nspeed = [1.0]\n", "unknown table 'factor'"),
     ("[experiment]\nworkers = 2\n", "unknown [experiment] key 'workers'"),
     ('[experiment]\nbackend = "ssp"\n', "backend 'ssp' is unknown"),
+    ('[experiment]\noutputs = "plots"\n', "outputs 'plots' is unknown: valid are all, data, summary"),
     ("[experiment]\nmax_runs = 0\n", "max_runs 0 is out of range"),
     ("[fixed]\nspeed = 100.0\n[factors]\nspeed = [200.0]\n", "both in [fixed] and in [factors]"),
     ("[fixed]\nlength = -1.0\n", "[fixed] 'length': length -1.0 m is out of range"),

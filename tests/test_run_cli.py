@@ -51,11 +51,21 @@ def test_quiet_mode_prints_nothing(tmp_path):
     assert proc.stdout == "" and (tmp_path / "summary.json").exists()
 
 
+@pytest.mark.parametrize("outputs, written", [
+    ("summary", {"summary.json"}),
+    ("data", {"summary.json", "timeseries.csv"})])
+def test_outputs_switch_leaves_out_the_plots_and_the_csv(outputs, written, tmp_path):
+    proc = run("--surface", "flat", "--length", "0.5", "--speed", "400", "--quiet",
+               "--outputs", outputs, "--out", str(tmp_path))
+    assert proc.returncode == 0, proc.stderr
+    assert {p.name for p in tmp_path.iterdir()} == written
+
+
 def test_help_documents_every_option():
     proc = run("--help")
     assert proc.returncode == 0
     for option in ("--surface", "--speed", "--length", "--seed", "--step", "--soil", "--out",
-                   "--set", "--quiet"):
+                   "--set", "--quiet", "--outputs"):
         assert option in proc.stdout
 
 
