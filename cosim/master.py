@@ -28,7 +28,7 @@ product) and ``DirectBackend`` (the same FMU classes as plain Python objects, no
 layer: the baseline of the benchmark and a check that FMI changes nothing).
 """
 import math
-from ctypes import CFUNCTYPE, c_double, c_int, c_size_t, c_uint, c_void_p, cast
+from ctypes import PYFUNCTYPE, c_double, c_int, c_size_t, c_uint, c_void_p, cast
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -182,9 +182,11 @@ class _FmiHandle:
         """The FMU's fmi2<call> with the component bound; raises FmuCallError when the
         status is worse than warning. The arguments must be ctypes objects of the
         function's parameter types: the function is called without ctypes' argument
-        conversion (fmpy's own function object is left as it is)."""
+        conversion (fmpy's own function object is left as it is), and keeping the GIL
+        (PYFUNCTYPE): pythonfmu's binary takes the GIL at every call (PyGILState_Ensure),
+        so releasing it around the call only adds a release and a re-acquisition."""
         prototype = getattr(self.inst.fmu.dll, f"fmi2{call}")
-        function = CFUNCTYPE(prototype.restype)(cast(prototype, c_void_p).value)
+        function = PYFUNCTYPE(prototype.restype)(cast(prototype, c_void_p).value)
         component = c_void_p(self.inst.fmu.component)
         messages = self.inst.messages
 

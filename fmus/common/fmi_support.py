@@ -21,6 +21,7 @@ import ctypes
 import math
 import traceback
 from abc import abstractmethod
+from operator import itemgetter
 
 from pythonfmu import Fmi2Slave
 from pythonfmu.enums import Fmi2Causality, Fmi2Status, Fmi2Variability
@@ -76,6 +77,15 @@ def load_compiled(path, symbol, restype, required=None):
     return function
 
 
+def _reader(names):
+    """values -> [values[n] for n in names], as one C-level itemgetter where there are
+    two names or more (the list pythonfmu's binary expects)."""
+    if len(names) < 2:
+        return lambda values: [values[n] for n in names]
+    pick = itemgetter(*names)
+    return lambda values: list(pick(values))
+
+
 class LunarSlave(Fmi2Slave):
     """Base class of the project's FMUs.
 
@@ -92,7 +102,7 @@ class LunarSlave(Fmi2Slave):
         self._values = {}
         self.meta = {}
         self._names_by_ref = []  # value reference -> name
-        self._names_cache = {}  # (kind, value references) -> names
+        self._names_cache = {}  # (kind, value references) -> (names, reader)
         self._real_refs = set()
         self._int_refs = set()
         self._inputs = []
@@ -148,41 +158,43 @@ class LunarSlave(Fmi2Slave):
 
     # -- fast value access for the FMI layer (pythonfmu calls these) -----------------
     def _names(self, refs, allowed, kind):
-        """Names of ``refs``; logs an error and returns None for a wrong reference.
-        (A master asks for the same references at every step: the answer is cached.)"""
+        """(names, reader) of ``refs``, reader(values) being the list of their values;
+        logs an error and returns None for a wrong reference. (A master asks for the
+        same references at every step: the answer is cached.)"""
         key = (kind, tuple(refs))
-        names = self._names_cache.get(key)
-        if names is not None:
-            return names
+        entry = self._names_cache.get(key)
+        if entry is not None:
+            return entry
         if allowed.issuperset(refs):
-            names = self._names_cache[key] = [self._names_by_ref[r] for r in refs]
-            return names
+            names = [self._names_by_ref[r] for r in refs]
+            entry = self._names_cache[key] = (names, _reader(names))
+            return entry
         self.log(f"value references {sorted(set(refs) - allowed)} are not {kind} variables",
                  Fmi2Status.error)
         return None
 
     def get_real(self, vrs):
-        self._refresh_initial_outputs()
-        names = self._names(vrs, self._real_refs, "Real")
-        values = self._values
-        return [0.0] * len(vrs) if names is None else [values[n] for n in names]
+        if self._initializing:
+            self._refresh_initial_outputs()
+        entry = self._names(vrs, self._real_refs, "Real")
+        return [0.0] * len(vrs) if entry is None else entry[1](self._values)
 
     def get_integer(self, vrs):
-        self._refresh_initial_outputs()
-        names = self._names(vrs, self._int_refs, "Integer")
-        values = self._values
-        return [0] * len(vrs) if names is None else [values[n] for n in names]
+        if self._initializing:
+            self._refresh_initial_outputs()
+        entry = self._names(vrs, self._int_refs, "Integer")
+        return [0] * len(vrs) if entry is None else entry[1](self._values)
 
     def set_real(self, vrs, new):
-        names = self._names(vrs, self._real_refs, "Real")
-        if names is not None:
-            self._values.update(zip(names, new))
+        entry = self._names(vrs, self._real_refs, "Real")
+        if entry is not None:
+            self._values.update(zip(entry[0], new))
             self._stale = True
 
     def set_integer(self, vrs, new):
-        names = self._names(vrs, self._int_refs, "Integer")
-        if names is not None:
-            self._values.update(zip(names, new))
+        entry = self._names(vrs, self._int_refs, "Integer")
+        if entry is not None:
+            self._values.update(zip(entry[0], new))
             self._stale = True
 
     def __getitem__(self, name):
