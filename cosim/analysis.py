@@ -42,8 +42,9 @@ def amplitude_spectrum(x, dt):
     """One-sided amplitude spectrum of a uniformly sampled signal.
 
     A(f_k) = 2 |X_k| / sum(w), X = rfft(w (x - mean x)) with the Hann window w
-    (:func:`hann_window`); the DC and (for even length) Nyquist bins are not doubled. With the coherent-gain normalisation ``sum(w)`` a
-    sine of amplitude A whose frequency falls on a bin has A(f) = A.
+    (:func:`hann_window`); the DC and (for even length) Nyquist bins are not doubled.
+    With the coherent-gain normalisation ``sum(w)`` a sine of amplitude A whose frequency
+    falls on a bin has A(f) = A.
 
     Parameters
     ----------
