@@ -262,10 +262,14 @@ class FmiBackend:
 
     def __init__(self, fmu_paths=None):
         self.fmu_paths = None if fmu_paths is None else dict(fmu_paths)
+        self._built = {}  # FMU name -> built file, checked once per backend (3 wheels)
 
     def instance(self, name, fmu_name):
-        path = ensure_fmu(fmu_name) if self.fmu_paths is None else self.fmu_paths[name]
-        return _FmiHandle(name, path)
+        if self.fmu_paths is not None:
+            return _FmiHandle(name, self.fmu_paths[name])
+        if fmu_name not in self._built:
+            self._built[fmu_name] = ensure_fmu(fmu_name)
+        return _FmiHandle(name, self._built[fmu_name])
 
 
 class _DirectHandle:
