@@ -1,14 +1,21 @@
-"""Wall time of the default co-simulation (rough mare, 10 m at 200 m/h) and the ratio
-FMI co-simulation / direct in-process coupling, measured side by side in one run; and,
-for reference, the whole command ``python cosim/run.py --surface S`` in a new process
-(Python start-up and imports, FMU start, co-simulation, CSV, JSON and the four PNGs).
+"""Wall time of the default co-simulation (rough mare, 10 m at 200 m/h), through the FMUs
+and with the direct in-process coupling, measured side by side in one run, interleaved so
+that both see the same machine load:
+
+- in process: ``master.simulate`` alone (FMU start, initialization, the coupled steps);
+- whole command: ``python cosim/run.py --surface S --quiet`` in a new process (Python
+  start-up and imports, FMU start, co-simulation, CSV, JSON and the four PNGs), with and
+  without ``--direct``; also with ``--outputs summary`` (what a sweep of summaries pays).
 
     python benchmarks/bench_cosim.py [--repeat N] [--surface S]
 
-Targets on a 2-core machine: default run (master.simulate through the FMUs) under 3 s;
-ratio under 1.5.
+Medians of N rounds (after one warm-up round) and the machine's load average are printed:
+on a shared machine the load decides the figures. Targets (issue 16): whole command at or
+below 2.5 s, co-simulation / direct coupling at or below 1.25.
 """
 import argparse
+import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -21,44 +28,65 @@ sys.path.insert(0, str(ROOT))
 from cosim import master  # noqa: E402
 from cosim.build import ensure_all  # noqa: E402
 
+TARGET_COMMAND = 2.5  # s
+TARGET_RATIO = 1.25
+
 
 def timed(case, backend):
+    """(wall time of master.simulate [s], result)."""
     start = time.perf_counter()
     result = master.simulate(case, backend)
     return time.perf_counter() - start, result
 
 
-def command_seconds(surface):
-    """Wall time of ``python cosim/run.py --surface S --quiet`` in a new process [s]."""
+def command_seconds(surface, *options):
+    """Wall time of ``python cosim/run.py --surface S --quiet [options]`` in a new
+    process [s]."""
     with tempfile.TemporaryDirectory() as out:
         start = time.perf_counter()
         subprocess.run([sys.executable, str(ROOT / "cosim" / "run.py"), "--surface", surface,
-                        "--quiet", "--out", out], check=True)
+                        "--quiet", "--out", out, *options], check=True)
         return time.perf_counter() - start
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--repeat", type=int, default=5, help="rounds (default 5)")
     parser.add_argument("--surface", default="rough_mare")
     args = parser.parse_args()
     ensure_all()
     case = master.Case(surface=args.surface)
-    fmi, direct, command = [], [], []
-    for _ in range(args.repeat):  # interleaved, so all see the same machine load
-        t, result = timed(case, master.FmiBackend())
-        fmi.append(t)
-        t, _ = timed(case, master.DirectBackend())
-        direct.append(t)
-        command.append(command_seconds(args.surface))
-    steps = len(result.data)
-    print(f"default run ({args.surface}, {case.length:g} m at {case.speed:g} m/h, "
-          f"step {case.step:g} s, {steps} communication steps)")
-    print(f"  FMI co-simulation : best {min(fmi):.3f} s  ({min(fmi) / steps * 1e6:.1f} us/step)")
-    print(f"  direct coupling   : best {min(direct):.3f} s  ({min(direct) / steps * 1e6:.1f} us/step)")
-    print(f"  ratio FMI/direct  : {min(fmi) / min(direct):.3f}")
-    print(f"  whole command     : best {min(command):.3f} s  (python cosim/run.py --surface "
-          f"{args.surface}: start-up, FMU start, co-simulation, CSV, JSON, 4 PNGs)")
+    commands = {"FMI": (), "direct (--direct)": ("--direct",),
+                "FMI, --outputs summary": ("--outputs", "summary")}
+    times = {"fmi": [], "direct": [], **{name: [] for name in commands}}
+    loads = []
+    for round_ in range(args.repeat + 1):  # round 0 warms the caches and is not counted
+        measured = {"fmi": timed(case, master.FmiBackend()),
+                    "direct": timed(case, master.DirectBackend())}
+        steps = len(measured["fmi"][1].data)
+        measured.update({name: (command_seconds(args.surface, *options), None)
+                         for name, options in commands.items()})
+        if round_:
+            for name, (seconds, _) in measured.items():
+                times[name].append(seconds)
+            loads.append(os.getloadavg()[0])
+    med = {name: statistics.median(values) for name, values in times.items()}
+    print(f"default run ({args.surface}, {case.length:g} m at {case.speed:g} m/h, step "
+          f"{case.step:g} s, {steps} communication steps), median of {args.repeat} rounds, "
+          f"load average {min(loads):.1f} to {max(loads):.1f} on {os.cpu_count()} cores")
+    print("in process (master.simulate):")
+    for name, label in (("fmi", "FMI co-simulation"), ("direct", "direct coupling")):
+        print(f"  {label:<18}: {med[name]:.3f} s  ({med[name] / steps * 1e6:.0f} us/step)")
+    ratio = statistics.median(f / d for f, d in zip(times["fmi"], times["direct"]))
+    print(f"  ratio FMI/direct  : {ratio:.3f} (median of the rounds' ratios; target "
+          f"<= {TARGET_RATIO}: {'met' if ratio <= TARGET_RATIO else 'MISSED'})")
+    print(f"whole command (python cosim/run.py --surface {args.surface} --quiet):")
+    for name in commands:
+        print(f"  {name:<22}: {med[name]:.3f} s")
+    whole = statistics.median(f / d for f, d in zip(times["FMI"], times["direct (--direct)"]))
+    print(f"  ratio FMI/direct      : {whole:.3f}")
+    print(f"  target: FMI whole command <= {TARGET_COMMAND} s: "
+          f"{'met' if med['FMI'] <= TARGET_COMMAND else 'MISSED'}")
 
 
 if __name__ == "__main__":

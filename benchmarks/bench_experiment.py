@@ -2,11 +2,12 @@
 speed-up, measured side by side in one run.
 
     python benchmarks/bench_experiment.py [--runs N] [--length M] [--surface S]
-                                          [--speed V] [--repeat K] [--dask]
+                                          [--speed V] [--repeat K] [--outputs O] [--dask]
 
 Each measurement is a fresh sweep of N runs (seeds 1..N) into an empty folder, timed
 from the call to the end of the last record: pool start-up, the runs (master.simulate
-through the FMUs, timeseries.csv, summary.json and the PNGs of each run) and the index.
+through the FMUs, and what --outputs asks of each run: timeseries.csv, summary.json and
+the PNGs by default, summary.json alone with --outputs summary) and the index.
 With --dask the same is measured on a Dask LocalCluster of one and of two workers.
 Also printed: the mean wall time of one run inside its worker (if it grows with two
 workers, the cores are shared with other work, which bounds the speed-up) and the share
@@ -16,6 +17,7 @@ dispatch).
 Target on a 2-core machine: speed-up of two local workers over one at least 1.8.
 """
 import argparse
+import os
 import statistics
 import sys
 import tempfile
@@ -28,12 +30,14 @@ from cosim import experiment  # noqa: E402
 from cosim.experiment_exec import CaseRunner, ModelChanged  # noqa: E402
 from cosim.experiment_index import Index  # noqa: E402
 from cosim.experiment_spec import parse  # noqa: E402
+from cosim.results import OUTPUTS  # noqa: E402
 
 TARGET_SPEEDUP = 1.8
 
 
 def spec_text(args):
-    return (f'[experiment]\nname = "bench"\n[fixed]\nlength = {args.length!r}\n'
+    return (f'[experiment]\nname = "bench"\noutputs = "{args.outputs}"\n'
+            f'[fixed]\nlength = {args.length!r}\n'
             f'surface = "{args.surface}"\nspeed = {args.speed!r}\n'
             f"[factors]\nseed = {{ first = 1, last = {args.runs} }}\n")
 
@@ -43,7 +47,8 @@ def timed_sweep(spec, **where):
     into a fresh folder."""
     with tempfile.TemporaryDirectory(prefix="bench_experiment_") as out:
         start = time.perf_counter()
-        outcome = experiment.run_sweep(spec, out, CaseRunner(spec.backend), **where)
+        outcome = experiment.run_sweep(spec, out, CaseRunner(spec.backend, spec.outputs),
+                                       **where)
         elapsed = time.perf_counter() - start
         with Index(Path(out) / experiment.INDEX_FILE) as index:
             runs = [row["wall_time_s"] for row in index.rows()]
@@ -85,6 +90,8 @@ def main():
     parser.add_argument("--surface", default="rough_mare")
     parser.add_argument("--speed", type=float, default=200.0, help="m/h (default 200)")
     parser.add_argument("--repeat", type=int, default=1, help="best of K (default 1)")
+    parser.add_argument("--outputs", default="all", choices=OUTPUTS,
+                        help="what each run writes (default all)")
     parser.add_argument("--dask", action="store_true",
                         help="also measure on a Dask LocalCluster of one and two workers")
     args = parser.parse_args()
@@ -92,7 +99,8 @@ def main():
     runner = CaseRunner(spec.backend)
     runner.prepare()  # the FMUs are built before any timing
     print(f"sweep of {spec.n_runs} runs: {args.surface}, {args.length:g} m at "
-          f"{args.speed:g} m/h, seeds 1..{args.runs}")
+          f"{args.speed:g} m/h, seeds 1..{args.runs}, outputs {args.outputs}; load average "
+          f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     measure(spec, "local processes",
             {"1 worker": lambda: {"workers": 1}, "2 workers": lambda: {"workers": 2}},
             args.repeat)
