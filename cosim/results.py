@@ -10,6 +10,9 @@ averaged over each communication step (the reading of an accelerometer sampled a
 plotted, but it depends on the rover's internal step and does not converge with it.
 """
 import json
+import pickle
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -153,3 +156,43 @@ def write_plots(result, figures, folder):
 def _save(fig, path):
     fig.savefig(path, pil_kwargs={"compress_level": PNG_COMPRESSION})
     return path
+
+
+class PlotProcess:
+    """:func:`write_plots` in a second Python process, started before the co-simulation:
+    importing matplotlib (about half a second) and drawing then run on the machine's other
+    core, beside the co-simulation and the CSV.
+
+    :meth:`send` hands a run over, :meth:`wait` waits for its PNGs. A process that is
+    never sent a run ends by itself when this one ends (it reads an empty input).
+    """
+
+    CHILD = ("import pickle, sys\n"
+             "sys.path[:0] = {path!r}\n"
+             "from cosim import master, results\n"
+             "from matplotlib.figure import Figure  # the import that takes the time\n"
+             "data = sys.stdin.buffer.read()\n"
+             "if data:\n"
+             "    results.write_plots(*pickle.loads(data))\n")
+
+    def __init__(self):
+        self._process = subprocess.Popen(
+            [sys.executable, "-c", self.CHILD.format(path=sys.path)], stdin=subprocess.PIPE,
+            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+
+    def send(self, result, figures, folder):
+        """Start drawing the PNGs of ``result`` into ``folder``."""
+        try:
+            self._process.stdin.write(pickle.dumps((result, figures, str(folder))))
+            self._process.stdin.close()
+        except BrokenPipeError:  # the process has failed: wait() reports why
+            pass
+
+    def wait(self):
+        """Wait for the PNGs; RuntimeError with the process's last message if it failed."""
+        error = self._process.stderr.read().decode("utf-8", "replace").strip()
+        self._process.stderr.close()
+        if self._process.wait() != 0:
+            last = error.splitlines()[-1] if error else f"exit status {self._process.returncode}"
+            raise RuntimeError(f"the plots could not be drawn: {last}")
+

@@ -3,10 +3,12 @@
 Drives the planar half-rover over one surface at one speed with the three FMUs coupled
 by the master (see docs/architecture.md) and writes, into the output folder:
 timeseries.csv, summary.json and the PNG plots acceleration, spectrum, profile, forces
-(``--outputs data``: no plots; ``--outputs summary``: summary.json only).
+(``--outputs data``: no plots; ``--outputs summary``: summary.json only). The plots are
+drawn by a second Python process, started before the co-simulation so that it imports
+matplotlib meanwhile (results.PlotProcess).
 
-Exit codes: 0 done; 1 an FMU failed during the run (results up to then are saved);
-2 bad command line or output folder.
+Exit codes: 0 done; 1 an FMU failed during the run (results up to then are saved) or the
+plots could not be drawn; 2 bad command line or output folder.
 """
 import argparse
 import sys
@@ -132,15 +134,21 @@ def _progress_bar(quiet):
     return update, bar
 
 
-def save(result, folder, outputs="all"):
+def save(result, folder, outputs="all", plotter=None):
     """Write CSV, summary and plots (``outputs``: a key of results.OUTPUTS); returns the
-    summary."""
+    summary. With ``plotter`` (a results.PlotProcess) the plots are drawn there while
+    this process writes the CSV."""
+    figures = results.summary(result)
+    if outputs == "all" and plotter is not None:
+        plotter.send(result, figures, folder)
     if outputs != "summary":
         results.write_csv(result, folder / "timeseries.csv")
-    figures = results.summary(result)
     results.write_summary(figures, folder / "summary.json")
     if outputs == "all":
-        results.write_plots(result, figures, folder)
+        if plotter is None:
+            results.write_plots(result, figures, folder)
+        else:
+            plotter.wait()
     return figures
 
 
@@ -172,6 +180,8 @@ def main(argv=None):
         print(f"error: {exc}", file=sys.stderr)
         return 2
     backend = master.DirectBackend() if args.direct else master.FmiBackend()
+    # the plots' process imports matplotlib while the co-simulation runs
+    plotter = results.PlotProcess() if args.outputs == "all" else None
     update, bar = _progress_bar(args.quiet)
     try:
         if args.ssp:  # -- SSP archives (cosim/ssp.py) --
@@ -191,7 +201,11 @@ def main(argv=None):
     finally:
         if bar is not None:
             bar.close()
-    figures = save(result, folder, args.outputs)
+    try:
+        figures = save(result, folder, args.outputs, plotter)
+    except RuntimeError as exc:  # the plots' process failed
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
     if not args.quiet:
         print_summary(figures, folder)
     return 0

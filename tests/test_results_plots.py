@@ -1,23 +1,22 @@
-"""The PNGs of a run (cosim.results.write_plots) on a synthetic record."""
+"""The PNGs of a run (cosim.results.write_plots and its PlotProcess) on a synthetic record."""
 import subprocess
 import sys
 from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cosim import master, results
 
 ROOT = Path(__file__).resolve().parent.parent
 
 SCRIPT = """
 import sys
-import numpy as np
-from cosim import master, results
-columns = master.record_columns()
-n = 2000
-data = np.random.default_rng(1).normal(size=(n, len(columns)))
-data[:, 0] = np.arange(n) * 0.02
-for i in master.WHEELS:
-    data[:, columns.index(f"rover.query[{i}].x")] = np.linspace(1.0 - 0.4 * i, 12.0, n)
-result = master.Result(master.Case(), columns, data, 2.0, 12.0)
-figures = results.summary(result)
-paths = results.write_plots(result, figures, sys.argv[1])
+sys.path.insert(0, "tests")
+from test_results_plots import synthetic_result
+from cosim import results
+result = synthetic_result()
+paths = results.write_plots(result, results.summary(result), sys.argv[1])
 print(sorted(p.name for p in paths), "matplotlib.pyplot" in sys.modules)
 """
 
@@ -31,3 +30,38 @@ def test_four_pngs_without_pyplot(tmp_path):
         assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
         width, height = int.from_bytes(png[16:20], "big"), int.from_bytes(png[20:24], "big")
         assert (width, height) == (990, 660 if name == "forces" else 440)
+
+
+def synthetic_result():
+    columns = master.record_columns()
+    n = 2000
+    data = np.random.default_rng(1).normal(size=(n, len(columns)))
+    data[:, 0] = np.arange(n) * 0.02
+    for i in master.WHEELS:
+        data[:, columns.index(f"rover.query[{i}].x")] = np.linspace(1.0 - 0.4 * i, 12.0, n)
+    return master.Result(master.Case(), columns, data, 2.0, 12.0)
+
+
+def test_plot_process_draws_the_same_pngs(tmp_path):
+    result = synthetic_result()
+    figures = results.summary(result)
+    plotter = results.PlotProcess()
+    (tmp_path / "child").mkdir()
+    (tmp_path / "here").mkdir()
+    plotter.send(result, figures, tmp_path / "child")
+    results.write_plots(result, figures, tmp_path / "here")
+    plotter.wait()
+    for name in ("acceleration", "spectrum", "profile", "forces"):
+        assert (tmp_path / "child" / f"{name}.png").read_bytes() == \
+            (tmp_path / "here" / f"{name}.png").read_bytes()
+
+
+def test_plot_process_failure_is_reported_and_an_unused_one_ends(tmp_path):
+    result = synthetic_result()
+    plotter = results.PlotProcess()
+    plotter.send(result, results.summary(result), tmp_path / "missing")
+    with pytest.raises(RuntimeError, match="the plots could not be drawn: .*missing"):
+        plotter.wait()
+    unused = results.PlotProcess()
+    unused._process.stdin.close()
+    assert unused._process.wait(timeout=120) == 0
