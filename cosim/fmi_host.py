@@ -4,10 +4,15 @@ It resolves variable names to value references once, groups set/get calls by typ
 and keeps the instance's log messages (so a failing call can be reported with the
 FMU's own words). Used by the master and the tests.
 """
+import hashlib
 import os
+import shutil
 import sys
+import tempfile
+import time
 from ctypes import byref
 from functools import lru_cache
+from pathlib import Path
 
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
@@ -16,6 +21,10 @@ from fmpy.fmi2 import (FMU2Slave, defaultCallbacks, fmi2CallbackFunctions,
 from fmpy.logging import addLoggerProxy
 
 STATUS_NAMES = ("ok", "warning", "discard", "error", "fatal", "pending")
+#: Unzipped FMUs shared by the processes, one folder per FMU file content.
+UNPACKED = Path(__file__).resolve().parent.parent / "build" / "unpacked"
+#: An unzipped FMU not used for this long [s] is removed when another one is added.
+UNPACKED_KEEP = 86400.0
 
 
 def exit_without_teardown(code):
@@ -63,7 +72,39 @@ def unpacked(fmu_path):
     cosim.build replaces atomically when it rebuilds.
     """
     fmu_path = str(fmu_path)
-    return read_model_description(fmu_path), extract(fmu_path)
+    return read_model_description(fmu_path), shared_unzip(fmu_path)
+
+
+def shared_unzip(fmu_path):
+    """Unzip directory of an FMU shared by all processes: ``build/unpacked/<SHA-256 of the
+    file>``, extracted by the first process that needs it (into a temporary folder, then
+    renamed: atomic). Python then finds the FMU's modules compiled in their __pycache__
+    from the second run on (compiling them took 0.1 to 0.2 s of every start), and no run
+    leaves an unzipped copy in the temporary folder. Folders unused for UNPACKED_KEEP are
+    removed when a new one is added. Where build/ is not writable: a temporary folder.
+    """
+    digest = hashlib.sha256(Path(fmu_path).read_bytes()).hexdigest()[:32]
+    target = UNPACKED / digest
+    try:
+        if target.is_dir():
+            os.utime(target)
+            return str(target)
+        UNPACKED.mkdir(parents=True, exist_ok=True)
+        partial = tempfile.mkdtemp(prefix=".partial-", dir=UNPACKED)
+    except OSError:
+        return str(extract(fmu_path))
+    extract(fmu_path, unzipdir=partial)
+    try:
+        os.rename(partial, target)
+    except OSError:  # another process was first: use its copy
+        shutil.rmtree(partial, ignore_errors=True)
+    for old in UNPACKED.iterdir():
+        try:
+            if old != target and time.time() - old.stat().st_mtime > UNPACKED_KEEP:
+                shutil.rmtree(old, ignore_errors=True)
+        except OSError:  # removed meanwhile by another process
+            pass
+    return str(target)
 
 
 class FmuCallError(RuntimeError):
