@@ -7,7 +7,7 @@ Each folder ``fmus/<package>/`` holding an FMU script ``<ClassName>.py`` becomes
    ``fmi_support``) into ``resources/``.
 2. modelDescription.xml is completed from the variables' metadata: an SI unit with a
    UnitDefinition for every Real, min/max where the model bounds them, and the outputs
-   as InitialUnknowns.
+   and InitialUnknowns with their dependencies.
 3. The FMU's readme becomes ``documentation/index.html``; ``resources/requirements.txt``
    lists the third-party imports for ``pythonfmu deploy``.
 4. The linux64 binary is replaced by the status shim (``fmus/common/status_shim.c``,
@@ -191,12 +191,22 @@ def _unit_definitions(units):
 
 
 def complete_model_description(xml_bytes, meta):
-    """Add units, bounds and InitialUnknowns to pythonfmu's modelDescription.xml."""
+    """Add units, bounds and the ModelStructure's dependencies to pythonfmu's
+    modelDescription.xml.
+
+    Dependencies (FMI 2.0 section 2.2.8): an output lists the inputs it depends on
+    directly (``meta[name]["depends"]``, from the FMU class; none for a state or a value
+    of the last step), so a host sees no algebraic loop where there is none. Every
+    output is an InitialUnknown, computed in initialization mode from the parameters
+    and the inputs it depends on: it lists those (every parameter, conservatively)."""
     root = etree.fromstring(xml_bytes, etree.XMLParser(remove_blank_text=True))
     units = set()
     outputs = []
+    index_of = {}
+    parameters = []
     for index, var in enumerate(root.find("ModelVariables"), start=1):
         name = var.get("name")
+        index_of[name] = index
         info = meta[name]
         typed = var[0]
         if typed.tag == "Real":
@@ -208,14 +218,25 @@ def complete_model_description(xml_bytes, meta):
                 value = info[key]
                 typed.set(key, repr(float(value)) if typed.tag == "Real" else str(int(value)))
         if var.get("causality") == "output":
-            outputs.append(index)
+            outputs.append((index, name))
+        elif var.get("causality") == "parameter":
+            parameters.append(index)
     # FMI 2.0 order: CoSimulation, UnitDefinitions, TypeDefinitions, LogCategories, ...
     root.find("CoSimulation").addnext(_unit_definitions(units))
     structure = root.find("ModelStructure")
-    if outputs and structure.find("InitialUnknowns") is None:
+    for child in list(structure):
+        structure.remove(child)
+    if outputs:
+        inputs = {name: sorted(index_of[n] for n in meta[name]["depends"])
+                  for _, name in outputs}
+        listed = etree.SubElement(structure, "Outputs")
+        for index, name in outputs:
+            etree.SubElement(listed, "Unknown", index=str(index),
+                             dependencies=" ".join(map(str, inputs[name])))
         initial = etree.SubElement(structure, "InitialUnknowns")
-        for index in outputs:
-            etree.SubElement(initial, "Unknown", index=str(index))
+        for index, name in outputs:
+            etree.SubElement(initial, "Unknown", index=str(index),
+                             dependencies=" ".join(map(str, sorted(parameters + inputs[name]))))
     return etree.tostring(root, xml_declaration=True, encoding="UTF-8", pretty_print=True)
 
 

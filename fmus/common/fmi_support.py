@@ -97,8 +97,11 @@ class LunarSlave(Fmi2Slave):
         self._int_refs = set()
         self._inputs = []
         self._parameters = []
+        self._fixed_refs = set()  # value references of the fixed parameters
+        self._feedthrough = False  # some output depends directly on an input
         self._failure = None
         self._initializing = False
+        self._initialized = False  # exitInitializationMode has run
         self._stale = False
         self._bounded_inputs = None  # (input, min, max) of the bounded ones, at the first check
         self._warned = set()
@@ -131,6 +134,8 @@ class LunarSlave(Fmi2Slave):
                   kind=float, tunable=False):
         """Register a parameter (fixed unless ``tunable``)."""
         variability = Fmi2Variability.tunable if tunable else Fmi2Variability.fixed
+        if not tunable:
+            self._fixed_refs.add(len(self._names_by_ref))
         self._register(name, start, kind, Fmi2Causality.parameter, variability, unit,
                        description, min, max)
         self._parameters.append(name)
@@ -141,10 +146,24 @@ class LunarSlave(Fmi2Slave):
                        Fmi2Variability.continuous, unit, description, min, max)
         self._inputs.append(name)
 
-    def output(self, name, unit="", description="", min=None, max=None, start=0.0):
-        """Register a continuous Real output."""
+    def output(self, name, unit="", description="", min=None, max=None, start=0.0,
+               depends=()):
+        """Register a continuous Real output.
+
+        ``depends`` names the inputs the output depends on directly: the model
+        description lists them as its dependencies (ModelStructure), and after one of
+        them is set the output follows it at the next get (:meth:`feedthrough`), without
+        a step. An output that depends on no input (a state, a value of the last step)
+        changes only in doStep.
+        """
+        unknown = [n for n in depends if n not in self._inputs]
+        if unknown:
+            raise ValueError(f"output {name!r} depends on {unknown}, which are not inputs "
+                             "registered before it")
         self._register(name, start, float, Fmi2Causality.output,
                        Fmi2Variability.continuous, unit, description, min, max)
+        self.meta[name]["depends"] = tuple(depends)
+        self._feedthrough = self._feedthrough or bool(depends)
 
     # -- fast value access for the FMI layer (pythonfmu calls these) -----------------
     def _names(self, refs, allowed, kind):
@@ -162,28 +181,46 @@ class LunarSlave(Fmi2Slave):
         return None
 
     def get_real(self, vrs):
-        self._refresh_initial_outputs()
+        if self._stale:
+            self._refresh_outputs()
         names = self._names(vrs, self._real_refs, "Real")
         values = self._values
         return [0.0] * len(vrs) if names is None else [values[n] for n in names]
 
     def get_integer(self, vrs):
-        self._refresh_initial_outputs()
+        if self._stale:
+            self._refresh_outputs()
         names = self._names(vrs, self._int_refs, "Integer")
         values = self._values
         return [0] * len(vrs) if names is None else [values[n] for n in names]
 
     def set_real(self, vrs, new):
         names = self._names(vrs, self._real_refs, "Real")
-        if names is not None:
+        if names is not None and self._settable(vrs, names):
             self._values.update(zip(names, new))
             self._stale = True
 
     def set_integer(self, vrs, new):
         names = self._names(vrs, self._int_refs, "Integer")
-        if names is not None:
+        if names is not None and self._settable(vrs, names):
             self._values.update(zip(names, new))
             self._stale = True
+
+    def _settable(self, vrs, names):
+        """False, with an error logged, when the call sets a fixed parameter after
+        initialization (FMI 2.0: fixed parameters may be set only before
+        exitInitializationMode); the call then sets nothing."""
+        if not self._initialized or self._fixed_refs.isdisjoint(vrs):
+            return True
+        fixed = [n for r, n in zip(vrs, names) if r in self._fixed_refs]
+        message = (f"fixed parameter{'s' if len(fixed) > 1 else ''} "
+                   f"{', '.join(repr(n) for n in fixed)} cannot be set after initialization "
+                   "(the model was built from the values at exitInitializationMode; set it "
+                   "before, or instantiate anew); nothing was set")
+        if self.in_fmi:
+            self.log(message, Fmi2Status.error)
+            return False
+        raise FmuError(message)
 
     def __getitem__(self, name):
         return self._values[name]
@@ -274,20 +311,35 @@ class LunarSlave(Fmi2Slave):
         self.check_parameters()
         self.setup()
 
-    def _refresh_initial_outputs(self):
-        """In initialization mode, outputs follow the parameters and inputs set so far
-        (the model description lists them as initial unknowns): rerun the setup when
-        something was set since the last get. A failure here is not reported; it is
-        reported by exitInitializationMode, which runs the same checks."""
-        if self._initializing and self._stale and self._failure is None:
+    def _refresh_outputs(self):
+        """Bring the outputs up to date with what was set since the last get or step.
+
+        In initialization mode, outputs follow the parameters and inputs set so far
+        (the model description lists them as initial unknowns): the setup is rerun. A
+        failure there is not reported; it is reported by exitInitializationMode, which
+        runs the same checks. After it, the outputs that depend directly on inputs are
+        recomputed (:meth:`feedthrough`); inputs the model cannot evaluate are an error
+        of this get."""
+        if self._failure is not None:
+            return
+        if self._initializing:
             self._stale = False
             try:
                 self._initialize()
             except Exception:  # reported at exitInitializationMode
                 pass
+        elif self._initialized and self._feedthrough:
+            self._stale = False
+            self._guard(self._feed)
+
+    def _feed(self):
+        self.check_inputs()
+        self.feedthrough()
 
     def exit_initialization_mode(self):
         self._initializing = False
+        self._initialized = True
+        self._stale = False
         self._guard(self._initialize)
 
     def do_step(self, current_time, step_size):
@@ -298,10 +350,18 @@ class LunarSlave(Fmi2Slave):
             raise ValueError(f"communication step size {step_size} s is out of range: "
                              "must be a finite number > 0")
         self.check_inputs()
+        self._stale = False  # the step computes the outputs from the inputs set
         self.step(current_time, step_size)
 
     def setup(self):
         """Build the model from the parameters; compute the initial outputs."""
+
+    def feedthrough(self):
+        """Recompute the outputs registered with ``depends`` from the inputs as they
+        are now (their values at the current communication point); the FMUs that have
+        such outputs implement it."""
+        raise NotImplementedError(f"{type(self).__name__} declares outputs that depend on "
+                                  "inputs but no feedthrough")
 
     @abstractmethod
     def step(self, t, h):

@@ -50,9 +50,10 @@ class TerrainProfile(LunarSlave):
         for i in WHEELS:
             self.input(f"x[{i}]", 0.0, unit="m", description=f"query abscissa of wheel {i}")
         for i in WHEELS:
-            self.output(f"height[{i}]", unit="m", description=f"ground height at x[{i}]")
+            self.output(f"height[{i}]", unit="m", description=f"ground height at x[{i}]",
+                        depends=(f"x[{i}]",))
         for i in WHEELS:
-            self.output(f"slope[{i}]", unit="rad",
+            self.output(f"slope[{i}]", unit="rad", depends=(f"x[{i}]",),
                         description=f"ground slope angle atan(dh/dx) at x[{i}]")
         self.output("rms", unit="m", description="RMS height of the synthesized rough section")
         self._profile = None
@@ -66,6 +67,9 @@ class TerrainProfile(LunarSlave):
         self._answer_queries()
 
     def step(self, t, h):
+        self._answer_queries()
+
+    def feedthrough(self):
         self._answer_queries()
 
     def _answer_queries(self):

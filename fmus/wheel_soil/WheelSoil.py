@@ -126,7 +126,7 @@ class WheelSoil(LunarSlave):
         for name, start, unit, description in INPUTS:
             self.input(name, start, unit=unit, description=description)
         for name, _, unit, description in OUTPUTS:
-            self.output(name, unit=unit, description=description)
+            self.output(name, unit=unit, description=description, depends=MODEL_INPUTS)
         #: The WheelSoilModel built from the parameters (in exitInitializationMode).
         self.contact_model = None
         self._output_names = tuple(name for name, *_ in OUTPUTS)
@@ -162,6 +162,12 @@ class WheelSoil(LunarSlave):
             self._update()
         except SinkageOutOfRange as exc:
             raise DiscardStep(str(exc)) from None
+
+    def feedthrough(self):
+        try:
+            self._update()
+        except SinkageOutOfRange as exc:
+            raise ValueError(f"the inputs set are outside the model: {exc}") from None
 
     def _update(self):
         values = self._values
