@@ -79,3 +79,57 @@ def test_dependencies_tell_what_the_fmu_does(fmu):
         assert not any(outputs_table.values())
     if name == "TerrainProfile":
         assert outputs_table["height[2]"] == {"x[2]"} and outputs_table["rms"] == set()
+
+
+FIXED = {"TerrainProfile": ("seed", 7), "WheelSoil": ("soil.n", 1.1),
+         "RoverPlanar": ("gravity", 3.0)}
+
+
+def test_a_fixed_parameter_set_after_initialization_is_an_error_that_sets_nothing(fmu):
+    name, path = fmu
+    parameter, value = FIXED[name]
+    inst = FmuInstance(path, name)
+    try:
+        inst.initialize()
+        before = inst.get([parameter])
+        with pytest.raises(FmuCallError) as error:
+            inst.set({parameter: value})
+        assert error.value.status == 3  # fmi2Error
+        assert any(f"fixed parameter '{parameter}' cannot be set after initialization" in m
+                   for m in error.value.messages), error.value.messages
+        assert inst.get([parameter]) == before
+        inst.step(0.0, 0.01)  # the instance is still usable
+    finally:
+        inst.close()
+
+
+BOUNDS = {"TerrainProfile": {"length": (0.0, 1e5), "resolution": (0.0, 5e4)},
+          "WheelSoil": {"wheel.diameter": (0.0, None), "vane.angle": (-1.5707963267948966,
+                                                                      1.5707963267948966),
+                        "vane.count": (1, None), "slip_v_min": (0.0, None),
+                        "soil.n": (0.0, 3.0), "soil.phi": (0.0, 1.5707963267948966)},
+          "RoverPlanar": {"wheels.radius": (0.05, 1.0)}}
+
+
+def test_documented_ranges_default_experiment_and_unambiguous_names(fmu):
+    name, path = fmu
+    md = read_model_description(str(path))
+    variables = {v.name: v for v in md.modelVariables}
+    for var, (lo, hi) in BOUNDS[name].items():
+        v = variables[var]
+        assert (None if v.min is None else float(v.min),
+                None if v.max is None else float(v.max)) == (lo, hi), var
+    experiment = md.defaultExperiment
+    assert experiment is not None and float(experiment.startTime) == 0.0
+    assert float(experiment.stopTime) > 0.0 and float(experiment.stepSize) > 0.0
+    # structured naming: no variable is also the parent of another ("a" beside "a.b"
+    # or "a[1]"), and no parent is both a record and an array ("a.b" beside "a[1].c")
+    parents = {}
+    for var in variables:
+        parts = var.replace("[", ".[").split(".")
+        for k in range(1, len(parts)):
+            parent, child = ".".join(parts[:k]), parts[k]
+            parents.setdefault(parent.replace(".[", "["), set()).add(child.startswith("["))
+    assert not set(parents) & set(variables), set(parents) & set(variables)
+    assert all(len(kinds) == 1 for kinds in parents.values()), \
+        {p: k for p, k in parents.items() if len(k) > 1}

@@ -38,7 +38,7 @@ def lever_rule_loads(model):
                   [0.0, x[2], x[3], -x_bogie_pivot]])
     b = g * np.array([m_c + m_r, m_c * x_c + m_r * x_r, m_b, m_b * x_b])
     p = np.linalg.solve(a, b)
-    return p[:3] + model["wheel.mass"] * g
+    return p[:3] + model["wheels.mass"] * g
 
 
 @pytest.mark.parametrize("settings", [
@@ -83,14 +83,14 @@ def test_speed_command_step_is_followed(mode):
     assert vx[settled] == pytest.approx(v, rel=0.01)
     for i in (1, 3):
         omega = np.array(history[f"wheel[{i}].omega"])[settled]
-        assert omega * model["wheel.radius"] == pytest.approx(v, rel=0.01)
+        assert omega * model["wheels.radius"] == pytest.approx(v, rel=0.01)
     # it gets there: within 10 % of the command 3 s after the step (the vehicle lags
     # the rim by 0.4 s on this weak traction, which the outer loop's integral overshoots)
     assert vx[np.searchsorted(time, 4.0)] == pytest.approx(v, rel=0.1)
 
 
 def test_motor_torque_respects_its_limit():
-    model = make_rover(**{"motor.torque_max": 0.05})
+    model = make_rover(**{"motors.torque_max": 0.05})
     history = drive(model, StandInGround(traction=50.0), t_end=3.0,
                     speed=lambda t: SPEED_200_M_PER_H,
                     record=tuple(f"motor[{i}].torque" for i in WHEEL_IDS))

@@ -173,7 +173,7 @@ def test_fmu_equals_the_in_process_model_bit_for_bit(instance):
 def test_two_fmu_instances_are_independent(fmu):
     ground = StandInGround(traction=50.0)
     alone = drive(make_rover(), ground, **RUN)
-    a, b = FmuModel(fmu, "a"), FmuModel(fmu, "b", **{"gravity": 3.0, "motor.kp": 5.0})
+    a, b = FmuModel(fmu, "a"), FmuModel(fmu, "b", **{"gravity": 3.0, "motors.kp": 5.0})
     try:
         mine = {name: [] for name in alone}
         for k in range(100):

@@ -49,7 +49,7 @@ def run(monkeypatch_python, **parameters):
 
 CASES = {
     "default": {},
-    "saturating motors, one-sided differential": {"motor.torque_max": 0.5,
+    "saturating motors, one-sided differential": {"motors.torque_max": 0.5,
                                                   "differential.ratio": 0.5},
     "spin control, fine internal step": {"speed_control.mode": 0, "step.internal": 5e-4},
 }
@@ -67,7 +67,7 @@ def test_compiled_loop_equals_python_loop_bit_for_bit(name, monkeypatch):
 
 
 def test_saturation_branch_is_exercised():
-    model = make_rover(**{"motor.torque_max": 0.5})
+    model = make_rover(**{"motors.torque_max": 0.5})
     result = drive(model, StandInGround(traction=300.0), 1.0, speed=lambda t: 0.2,
                    record=("motor[1].torque",))
     assert max(abs(v) for v in result["motor[1].torque"]) == pytest.approx(0.5)

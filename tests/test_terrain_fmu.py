@@ -157,7 +157,7 @@ def test_built_fmu_query_outside_gives_warning_and_flat_continuation(instance):
 BAD = [
     ({"surface": 9}, r"'surface' = 9 is out of range: valid range is \[0, 6\]"),
     ({"surface": 6}, "landing_area surface is not available"),
-    ({"length": -1.0}, r"profile length -1 m is out of range: must be in \(0, 100000\] m"),
+    ({"length": -1.0}, r"'length' = -1 m is out of range: valid range is \[0, 100000\] m"),
     ({"length": 0.0}, r"profile length 0 m is out of range"),
     ({"resolution": 0.0}, r"resolution 0 m is out of range: must be in \(0, length/2\]"),
     ({"resolution": 12.0}, r"resolution 12 m is out of range: must be in \(0, length/2\] = "

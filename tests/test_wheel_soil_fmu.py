@@ -36,7 +36,7 @@ def wheel(fmu):
 
 @pytest.mark.parametrize("name, value, message", [
     ("wheel.diameter", 0.0, "wheel.diameter = 0 m is out of range: must be > 0"),
-    ("wheel.diameter", -0.3, "wheel.diameter = -0.3 m is out of range: must be > 0"),
+    ("wheel.diameter", -0.3, "'wheel.diameter' = -0.3 m is out of range: valid range is [0, inf] m"),
     ("vane.count", 250, "vane.count = 250 is out of range: 250 vanes"),
     ("soil.kc", -1400.0, "'soil.kc' = -1400 Pa is out of range"),
     ("soil.c", -1.0, "'soil.c' = -1 Pa is out of range"),
@@ -47,7 +47,7 @@ def wheel(fmu):
     ("soil.delta", 0.7, "soil.delta = 0.7 is out of range"),
     ("vane.angle", -1.2, "vane.angle = -1.2 rad"),
     ("contact.damping", -5.0, "'contact.damping' = -5 s/m is out of range"),
-    ("slip.v_min", 0.0, "slip.v_min = 0 m/s is out of range: must be > 0"),
+    ("slip_v_min", 0.0, "slip_v_min = 0 m/s is out of range: must be > 0"),
     ("soil.set", 5, "'soil.set' = 5 is out of range: valid range is [0, 1]"),
     ("vane.count", 0, "'vane.count' = 0 is out of range"),
 ])

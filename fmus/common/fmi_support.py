@@ -22,9 +22,16 @@ import math
 import traceback
 from abc import abstractmethod
 
-from pythonfmu import Fmi2Slave
+from pythonfmu import DefaultExperiment, Fmi2Slave
 from pythonfmu.enums import Fmi2Causality, Fmi2Status, Fmi2Variability
 from pythonfmu.variables import Integer, Real
+
+
+#: The DefaultExperiment of every FMU: the system's default case (rough mare at 200 m/h,
+#: 2 m of run-in and the 10 m section: 216 s) at the communication step the SSP
+#: archive declares (cosim/ssp.py, docs/interoperability.md).
+SYSTEM_STOP_TIME = 216.0
+SYSTEM_STEP = 0.01
 
 
 class FmuError(Exception):
@@ -86,6 +93,9 @@ class LunarSlave(Fmi2Slave):
 
     #: Set to True in a subclass that implements get_state/set_state.
     can_handle_state = False
+    #: Written to the model description by pythonfmu (a class attribute is what it reads).
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=SYSTEM_STOP_TIME,
+                                           step_size=SYSTEM_STEP)
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)

@@ -43,7 +43,7 @@ WHEEL_OUTPUTS = (("x", "m", "wheel centre x"), ("z", "m", "wheel centre z"),
 
 # (name, default, unit, description, min, max); readme.md documents each one.
 GEOMETRY = (
-    ("wheel.radius", 0.15, "m", "wheel radius (300 mm wheel)", 0.05, 1.0),
+    ("wheels.radius", 0.15, "m", "wheel radius (300 mm wheel)", 0.05, 1.0),
     ("rocker.front", 0.50, "m", "horizontal distance rocker pivot -> front axle", 0.01, 3.0),
     ("rocker.rear", 0.25, "m", "horizontal distance rocker pivot -> bogie pivot", 0.01, 3.0),
     ("rocker.pivot_height", 0.25, "m", "rocker pivot height above the axle line", 0.01, 3.0),
@@ -53,8 +53,8 @@ GEOMETRY = (
 )
 MASSES = (
     ("side.mass", 60.0, "kg", "mass carried by this side: half of the 120 kg rover", 1.0, 1e4),
-    ("wheel.mass", 2.0, "kg", "mass of one wheel with its drive at the axle", 0.01, 100.0),
-    ("wheel.inertia", 0.02, "kg.m2", "spin inertia of one wheel", 1e-5, 10.0),
+    ("wheels.mass", 2.0, "kg", "mass of one wheel with its drive at the axle", 0.01, 100.0),
+    ("wheels.inertia", 0.02, "kg.m2", "spin inertia of one wheel", 1e-5, 10.0),
     ("rocker.mass", 3.0, "kg", "rocker mass (two uniform bars)", 0.01, 100.0),
     ("bogie.mass", 2.0, "kg", "bogie mass (two uniform bars)", 0.01, 100.0),
     ("chassis.length", 1.0, "m", "chassis box length (pitch inertia)", 0.01, 10.0),
@@ -63,9 +63,9 @@ MASSES = (
     ("chassis.cg_height", 0.10, "m", "chassis centre of mass above the rocker pivot", -2.0, 3.0),
 )
 CONTROL = (
-    ("motor.kp", 50.0, "N.m.s/rad", "speed controller proportional gain", 0.0, 1e5),
-    ("motor.ki", 250.0, "N.m/rad", "speed controller integral gain", 0.0, 1e6),
-    ("motor.torque_max", 10.0, "N.m", "drive torque limit of each motor", 1e-3, 1e4),
+    ("motors.kp", 50.0, "N.m.s/rad", "speed controller proportional gain", 0.0, 1e5),
+    ("motors.ki", 250.0, "N.m/rad", "speed controller integral gain", 0.0, 1e6),
+    ("motors.torque_max", 10.0, "N.m", "drive torque limit of each motor", 1e-3, 1e4),
     ("speed_control.kp", 0.2, "1",
      "vehicle speed loop proportional gain (rim speed per speed error)", 0.0, 100.0),
     ("speed_control.ki", 0.5, "1/s", "vehicle speed loop integral gain", 0.0, 1000.0),
@@ -137,7 +137,7 @@ class RoverPlanar(LunarSlave):
     def setup(self):
         linkage = Linkage(**self._fields(GEOMETRY))
         masses = MassModel(**self._fields(MASSES))
-        drive = Drive(self["motor.kp"], self["motor.ki"], self["motor.torque_max"])
+        drive = Drive(self["motors.kp"], self["motors.ki"], self["motors.torque_max"])
         speed_control = (SpeedControl(self["speed_control.kp"], self["speed_control.ki"],
                                       self["speed_control.slip_max"])
                          if self["speed_control.mode"] == 1 else None)
@@ -151,8 +151,10 @@ class RoverPlanar(LunarSlave):
         self._publish(0.0, 0.0, (0.0, 0.0, 0.0))
 
     def _fields(self, table):
-        """{field name: value} of a parameter table; `a.b_c` is field `a_b_c`."""
-        return {name.replace(".", "_"): self[name] for name, *_ in table}
+        """{field name: value} of a parameter table; `a.b_c` is field `a_b_c`, and the
+        parameters shared by the three wheels, `wheels.b`, are the fields `wheel_b`."""
+        return {name.replace("wheels.", "wheel_").replace(".", "_"): self[name]
+                for name, *_ in table}
 
     def step(self, t, h):
         if self._blow_up is not None:

@@ -10,7 +10,8 @@ from pythonfmu import Fmi2Slave  # noqa: F401  (pythonfmu looks for this import)
 
 from terrain_profile.fmi_support import LunarSlave
 from terrain_profile.profile import (DEFAULT_LENGTH, DEFAULT_RESOLUTION, DEFAULT_RUN_IN,
-                                     MAX_RUN_IN, MAX_SEED, SURFACES, build_profile)
+                                     MAX_LENGTH, MAX_RUN_IN, MAX_SEED, SURFACES,
+                                     build_profile)
 from terrain_profile.obstacles import MAX_HEIGHT, MAX_TOP_LENGTH
 
 WHEELS = (1, 2, 3)
@@ -30,10 +31,11 @@ class TerrainProfile(LunarSlave):
                        description=f"surface code: {codes}")
         self.parameter("seed", 0, kind=int, min=0, max=MAX_SEED,
                        description="seed of the random phases (and of the generated landing area)")
-        self.parameter("length", DEFAULT_LENGTH, unit="m",
+        self.parameter("length", DEFAULT_LENGTH, unit="m", min=0.0, max=MAX_LENGTH,
                        description="length of the rough section, (0, 1e5] m; obstacle surfaces: "
                                    "section holding the obstacle, >= its base length")
-        self.parameter("resolution", DEFAULT_RESOLUTION, unit="m",
+        self.parameter("resolution", DEFAULT_RESOLUTION, unit="m", min=0.0,
+                       max=0.5 * MAX_LENGTH,
                        description="sample spacing of the profile, (0, length/2] m; adjusted to "
                                    "length/round(length/resolution)")
         self.parameter("run_in", DEFAULT_RUN_IN, unit="m", min=0.0, max=MAX_RUN_IN,

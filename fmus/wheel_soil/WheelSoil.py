@@ -16,7 +16,7 @@ from wheel_soil.soils import SOIL_FIELDS, SOIL_SETS, SOIL_UNITS, Soil, soil_by_c
 
 #: Default geometry: the paper's wheel (section 3) with the values it leaves open.
 GEOMETRY = (
-    # field, start, unit, description
+    # field, start, unit, description (the bounds: GEOMETRY_BOUNDS)
     ("diameter", 0.30, "m", "diameter of the vane-tip circle (paper: 300 mm)"),
     ("width", 0.14, "m", "overall wheel width (paper: 140 mm); vane.width must not exceed it"),
     ("vane_width", 0.1225, "m", "effective vane width b0 of both rows together (paper: 122.5 mm)"),
@@ -28,6 +28,15 @@ GEOMETRY = (
      "value not in the paper)"),
     ("vane_thickness", 0.004, "m", "arc length of a vane tip on the tip circle (not in the paper)"),
 )
+
+#: (min, max) of the geometry parameters: the closure of their valid ranges
+#: (geometry.check_wheel, which rejects the open ends and the coupled limits).
+HALF_PI = 0.5 * math.pi
+GEOMETRY_BOUNDS = {"diameter": (0.0, None), "width": (0.0, None), "vane_width": (0.0, None),
+                   "vane_height": (0.0, None), "vane_count": (1, None), "vane_rows": (1, None),
+                   "vane_angle": (-HALF_PI, HALF_PI), "vane_thickness": (0.0, None)}
+#: Upper bounds of the soil parameters (all have the lower bound 0; soils.check_soil).
+SOIL_MAX = {"n": 3.0, "phi": HALF_PI, "delta": HALF_PI}
 
 SOIL_DESCRIPTIONS = {
     "n": "Bekker sinkage exponent, in (0, 3)",
@@ -80,10 +89,10 @@ OUTPUTS = (
     ("slip", "slip", "1", "longitudinal slip s = 1 - v/(r omega) (braking: r omega/v - 1)"),
     ("normal_force", "normal_force", "N", "soil reaction along the ground normal"),
     ("thrust", "thrust", "N", "mobilised vane thrust along the ground tangent"),
-    ("thrust.passive", "thrust_passive", "N",
+    ("thrust_max.passive", "thrust_passive", "N",
      "horizontal passive earth pressure part of the maximum thrust"),
-    ("thrust.shear", "thrust_shear", "N", "side and bottom shear part of the maximum thrust"),
-    ("thrust.friction", "thrust_friction", "N", "bottom friction part of the maximum thrust"),
+    ("thrust_max.shear", "thrust_shear", "N", "side and bottom shear part of the maximum thrust"),
+    ("thrust_max.friction", "thrust_friction", "N", "bottom friction part of the maximum thrust"),
     ("resistance.compaction", "resistance_compaction", "N",
      "Bekker compaction resistance (positive against forward travel)"),
     ("resistance.bulldozing", "resistance_bulldozing", "N",
@@ -107,11 +116,12 @@ class WheelSoil(LunarSlave):
                                    "value other than its start value overrides the set")
         for field, start, unit, description in GEOMETRY:
             kind = int if isinstance(start, int) else float
+            lo, hi = GEOMETRY_BOUNDS[field]
             self.parameter(PARAMETER_NAMES[field], start, unit=unit, description=description,
-                           kind=kind, min=1 if kind is int else None)
+                           kind=kind, min=lo, max=hi)
         for field in SOIL_FIELDS:
             self.parameter(f"soil.{field}", getattr(DEFAULT_SOIL, field),
-                           unit=SOIL_UNITS[field], min=0.0,
+                           unit=SOIL_UNITS[field], min=0.0, max=SOIL_MAX.get(field),
                            description=f"{SOIL_DESCRIPTIONS[field]} (start: lrv_medium)")
         self.parameter("contact.damping", 5.0, unit="s/m", min=0.0,
                        description="Hunt-Crossley coefficient: normal force = Bekker force "
@@ -120,7 +130,7 @@ class WheelSoil(LunarSlave):
                        description="1: Bekker bulldozing resistance included; 0 (default): "
                                    "left out, as Apostolopoulos (2001) does for "
                                    "sinkage/diameter < 0.06 (readme: 'Bulldozing')")
-        self.parameter("slip.v_min", 0.01, unit="m/s",
+        self.parameter("slip_v_min", 0.01, unit="m/s", min=0.0,
                        description="speed below which slip and rolling resistance are "
                                    "regularised (> 0)")
         for name, start, unit, description in INPUTS:
@@ -151,7 +161,7 @@ class WheelSoil(LunarSlave):
     def setup(self):
         wheel = VaneWheel(**{field: self[name] for field, name in PARAMETER_NAMES.items()})
         self.contact_model = WheelSoilModel(wheel, self.soil()[1], self["contact.damping"],
-                                            self["slip.v_min"], self["bulldozing.enabled"] == 1)
+                                            self["slip_v_min"], self["bulldozing.enabled"] == 1)
         try:
             self._update()
         except SinkageOutOfRange as exc:

@@ -117,7 +117,7 @@ class WheelSoilModel:
         if not (math.isfinite(damping) and damping >= 0.0):
             raise ValueError(f"contact.damping = {damping:g} s/m is out of range: must be >= 0")
         if not (math.isfinite(v_min) and v_min > 0.0):
-            raise ValueError(f"slip.v_min = {v_min:g} m/s is out of range: must be > 0")
+            raise ValueError(f"slip_v_min = {v_min:g} m/s is out of range: must be > 0")
         self.damping = damping
         self.v_min = v_min
         self.kp = passive_coefficient(soil.phi, soil.delta, wheel.vane_angle)
