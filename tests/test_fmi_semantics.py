@@ -133,3 +133,54 @@ def test_documented_ranges_default_experiment_and_unambiguous_names(fmu):
     assert not set(parents) & set(variables), set(parents) & set(variables)
     assert all(len(kinds) == 1 for kinds in parents.values()), \
         {p: k for p, k in parents.items() if len(k) > 1}
+
+
+#: Parameters other than the defaults, so that a state restored into a fresh instance
+#: (built with the defaults) must carry its model along.
+STATE_PARAMETERS = {"TerrainProfile": {"surface": 2, "seed": 5, "length": 6.0},
+                    "WheelSoil": {"soil.set": 1, "vane.count": 10},
+                    "RoverPlanar": {"gravity": 3.0, "motors.kp": 20.0, "initial.z": 0.149}}
+
+
+def state_run(inst, name, k0, steps):
+    """Outputs after each of ``steps`` steps of 10 ms from t = k0 * 10 ms, with inputs
+    that change every step (rover: a soil-like load at its wheel heights)."""
+    md = inst.model_description
+    outputs = [v.name for v in md.modelVariables if v.causality == "output"]
+    rows = []
+    for k in range(k0, k0 + steps):
+        if name == "TerrainProfile":
+            inst.set({f"x[{i}]": 2.0 + 0.013 * k + 0.5 * i for i in (1, 2, 3)})
+        elif name == "WheelSoil":
+            inst.set({"wheel.z": 0.145 - 1e-4 * k, "wheel.omega": 0.4 + 0.01 * k,
+                      "wheel.vx": 0.05, "wheel.angle": 0.04 * k})
+        else:
+            z = inst.get([f"wheel[{i}].z" for i in (1, 2, 3)])
+            inst.set({**{f"wheel[{i}].Fz": 100.0 + 5e3 * (0.15 - z[i - 1]) for i in (1, 2, 3)},
+                      **{f"wheel[{i}].kz": 5e3 for i in (1, 2, 3)},
+                      **{f"wheel[{i}].Fx": 2.0 for i in (1, 2, 3)}})
+        inst.step(0.01 * k, 0.01)
+        rows.append(inst.get(outputs))
+    return rows
+
+
+def test_fmu_state_round_trip_is_bit_exact_also_in_a_fresh_instance(fmu):
+    name, path = fmu
+    md = read_model_description(str(path))
+    assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
+    first, fresh = FmuInstance(path, name), FmuInstance(path, name + "_fresh")
+    try:
+        first.initialize(STATE_PARAMETERS[name])
+        state_run(first, name, 0, 20)
+        state = first.fmu.getFMUstate()
+        serialized = first.fmu.serializeFMUstate(state)
+        reference = state_run(first, name, 20, 30)
+        first.fmu.setFMUstate(state)
+        assert state_run(first, name, 20, 30) == reference
+        fresh.initialize()
+        fresh.fmu.setFMUstate(fresh.fmu.deSerializeFMUstate(serialized))
+        assert state_run(fresh, name, 20, 30) == reference
+        first.fmu.freeFMUstate(state)
+    finally:
+        first.close()
+        fresh.close()

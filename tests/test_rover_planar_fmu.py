@@ -1,5 +1,7 @@
 """The built RoverPlanar FMU through fmpy: validation, bad input and faults, the
-absence of getFMUstate, and equality with the in-process model."""
+model's state for getFMUstate, and equality with the in-process model (the FMU state
+through fmpy: tests/test_fmi_semantics.py)."""
+import json
 import math
 import zipfile
 
@@ -59,29 +61,49 @@ def test_fmu_validates(fmu):
     assert validate_fmu(str(fmu)) == []
 
 
-def test_fmu_does_not_advertise_fmu_state(fmu):
+def test_fmu_advertises_fmu_state(fmu):
     with zipfile.ZipFile(fmu) as z:
         cs = etree.fromstring(z.read("modelDescription.xml")).find("CoSimulation")
-    assert cs.get("canGetAndSetFMUstate") in (None, "false")
-    assert cs.get("canSerializeFMUstate") in (None, "false")
+    assert cs.get("canGetAndSetFMUstate") == "true"
+    assert cs.get("canSerializeFMUstate") == "true"
+
+
+def small_rover(native=None):
+    linkage = Linkage(0.15, 0.5, 0.25, 0.25, 0.25, 0.25, 0.15)
+    masses = MassModel(60.0, 2.0, 0.02, 3.0, 2.0, 1.0, 0.4, 0.0, 0.1)
+    return PlanarRover(linkage, masses, Drive(2.0, 4.0, 10.0), 1.62, 1.0, 1e-3, 10, 0.0, 0.15,
+                       native=native)
+
+
+LOADS = [(0.0, 30.0, 0.0, 1e5, 1e3) + (0.0,) * 10] * 3
 
 
 def test_pymunk_copy_does_not_continue_the_trajectory():
-    """Why the FMU has no getFMUstate: a copy of the pymunk space (pickle) drops the
-    joint solver's warm-start impulses, so the copy's next steps differ from the
-    original's. If pymunk ever keeps them, this test fails and the FMU can offer
-    state handling through Space.copy()."""
-    linkage = Linkage(0.15, 0.5, 0.25, 0.25, 0.25, 0.25, 0.15)
-    masses = MassModel(60.0, 2.0, 0.02, 3.0, 2.0, 1.0, 0.4, 0.0, 0.1)
-    rover = PlanarRover(linkage, masses, Drive(2.0, 4.0, 10.0), 1.62, 1.0, 1e-3, 10, 0.0, 0.15)
-    loads = [(0.0, 30.0, 0.0, 1e5, 1e3) + (0.0,) * 10] * 3
+    """Why PlanarRover.get_state reads the joints' accumulated impulses itself: a copy
+    of the pymunk space (pickle) drops the joint solver's warm-start impulses, so the
+    copy's next steps differ from the original's."""
+    rover = small_rover()
     for _ in range(20):
-        rover.advance(0.01, loads, SPEED_200_M_PER_H)
+        rover.advance(0.01, LOADS, SPEED_200_M_PER_H)
     copy = rover.space.copy()
     rover.space.step(1e-3)
     copy.step(1e-3)
     original = [tuple(b.velocity) for b in rover.space.bodies]
     assert original != [tuple(b.velocity) for b in copy.bodies]
+
+
+@pytest.mark.parametrize("native", [False, None])
+def test_rover_state_continues_bit_for_bit_in_another_rover(native):
+    rover = small_rover(native)
+    for _ in range(20):
+        rover.advance(0.01, LOADS, SPEED_200_M_PER_H)
+    state = json.loads(json.dumps(rover.get_state()))
+    other = small_rover(native)
+    other.set_state(state)
+    for _ in range(20):
+        a = rover.advance(0.01, LOADS, SPEED_200_M_PER_H)
+        b = other.advance(0.01, LOADS, SPEED_200_M_PER_H)
+        assert (a.az_mean, a.az_peak, rover._state) == (b.az_mean, b.az_peak, other._state)
 
 
 @pytest.mark.parametrize("name, value, text", [

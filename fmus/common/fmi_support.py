@@ -113,6 +113,7 @@ class LunarSlave(Fmi2Slave):
         self._initializing = False
         self._initialized = False  # exitInitializationMode has run
         self._stale = False
+        self._built_from = None  # the parameter values the model was built from
         self._bounded_inputs = None  # (input, min, max) of the bounded ones, at the first check
         self._warned = set()
         # pythonfmu's binary passes a logger handle; in-process users do not.
@@ -319,7 +320,9 @@ class LunarSlave(Fmi2Slave):
 
     def _initialize(self):
         self.check_parameters()
+        self._built_from = None
         self.setup()
+        self._built_from = self._parameter_values()
 
     def _refresh_outputs(self):
         """Bring the outputs up to date with what was set since the last get or step.
@@ -364,7 +367,9 @@ class LunarSlave(Fmi2Slave):
         self.step(current_time, step_size)
 
     def setup(self):
-        """Build the model from the parameters; compute the initial outputs."""
+        """Build the model from the parameters (:meth:`build`); compute the initial
+        outputs."""
+        self.build()
 
     def feedthrough(self):
         """Recompute the outputs registered with ``depends`` from the inputs as they
@@ -378,18 +383,49 @@ class LunarSlave(Fmi2Slave):
         """Advance the model from t to t + h [s]."""
 
     # -- FMU state (used only where can_handle_state is True) -------------------
+    def build(self):
+        """Build the model from the parameters (without computing outputs); what a
+        state restored into another instance needs (:meth:`_set_fmu_state`)."""
+
     def get_state(self):
-        """Hidden model state as a JSON-serializable dict (for getFMUstate)."""
+        """Hidden model state as a JSON-serializable dict (for getFMUstate); the
+        model built from the parameters is not part of it (:meth:`build`)."""
         return {}
 
     def set_state(self, state):
         """Restore the hidden model state saved by :meth:`get_state`."""
 
+    def _parameter_values(self):
+        return [self._values[n] for n in self._parameters]
+
     def _get_fmu_state(self):
-        return {"values": dict(self._values), "failure": self._failure,
-                "model": self.get_state()}
+        """The FMU state: every variable, the FMI-layer flags, the parameter values the
+        model was built from and the model's hidden state (None before the model is
+        built). pythonfmu serializes it as JSON (Python's float repr: exact)."""
+        state = {"values": dict(self._values), "failure": self._failure,
+                 "flags": [self._initializing, self._initialized, self._stale],
+                 "built_from": self._built_from, "model": None}
+        if self._built_from is not None:
+            try:
+                state["model"] = self.get_state()
+            except ValueError as exc:
+                self._fail(str(exc))
+        return state
 
     def _set_fmu_state(self, state):
+        self._failure = None  # restoring a state is how a host recovers from an error
+        self._guard(self._restore, state)
+
+    def _restore(self, state):
+        """Restore a state of :meth:`_get_fmu_state`, also one saved by another
+        instance: the model is rebuilt when it was built from other parameters."""
         self._values.update(state["values"])
+        self._initializing, self._initialized, self._stale = state["flags"]
+        built_from = state["built_from"]
+        if built_from is not None:
+            if self._built_from != built_from:
+                self._built_from = None
+                self.build()
+                self._built_from = self._parameter_values()
+            self.set_state(state["model"])
         self._failure = state["failure"]
-        self.set_state(state["model"])

@@ -134,7 +134,9 @@ class RoverPlanar(LunarSlave):
         self.rover = None
         self._blow_up = None
 
-    def setup(self):
+    can_handle_state = True
+
+    def build(self):
         linkage = Linkage(**self._fields(GEOMETRY))
         masses = MassModel(**self._fields(MASSES))
         drive = Drive(self["motors.kp"], self["motors.ki"], self["motors.torque_max"])
@@ -148,7 +150,17 @@ class RoverPlanar(LunarSlave):
                                  x_rear=self["initial.x"], z_axle=self["initial.z"],
                                  speed_control=speed_control)
         self._blow_up = None
+
+    def setup(self):
+        self.build()
         self._publish(0.0, 0.0, (0.0, 0.0, 0.0))
+
+    def get_state(self):
+        return {"rover": self.rover.get_state(), "blow_up": self._blow_up}
+
+    def set_state(self, state):
+        self.rover.set_state(state["rover"])
+        self._blow_up = state["blow_up"]
 
     def _fields(self, table):
         """{field name: value} of a parameter table; `a.b_c` is field `a_b_c`, and the

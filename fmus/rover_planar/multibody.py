@@ -52,7 +52,7 @@ import math
 from dataclasses import dataclass
 
 import pymunk
-from pymunk._chipmunk_cffi import lib
+from pymunk._chipmunk_cffi import ffi, lib
 
 from rover_planar import rover_native
 from rover_planar.fmi_support import load_compiled
@@ -75,6 +75,27 @@ JOINT_GAP_LIMIT = 0.005
 
 WHEELS = (0, 1, 2)
 BODY_NAMES = ("chassis", "rocker", "bogie", "wheel 1", "wheel 2", "wheel 3")
+
+#: Byte offsets, in Chipmunk 7's structs (chipmunk_structs.h, 64-bit), of the state
+#: that pymunk does not expose for writing: a pin joint's accumulated impulse
+#: (cpPivotJoint.jAcc, 2 doubles), the gear joint's (cpGearJoint.jAcc) and the space's
+#: last step (cpSpace.curr_dt, which scales the warm start of the next step). Used only
+#: by PlanarRover.get_state/set_state, which check them against pymunk's read-only
+#: Constraint.impulse and Space.current_time_step before relying on them.
+PIVOT_JACC_OFFSET = 200
+GEAR_JACC_OFFSET = 144
+SPACE_DT_OFFSET = 88
+
+
+def _doubles(handle, offset, count):
+    """The ``count`` doubles at byte ``offset`` of a Chipmunk object (cffi pointer)."""
+    return list(ffi.cast("double *", ffi.cast("char *", handle) + offset)[0:count])
+
+
+def _set_doubles(handle, offset, values):
+    pointer = ffi.cast("double *", ffi.cast("char *", handle) + offset)
+    for k, value in enumerate(values):
+        pointer[k] = value
 
 
 class BlowUp(RuntimeError):
@@ -304,13 +325,16 @@ class PlanarRover:
         pins += [(carriers[i], self.wheels[i], axles[i]) for i in WHEELS]
         self.bodies = [self.chassis, self.rocker, self.bogie] + self.wheels
         self._joint_index = []
+        self.pins = []
         for a, b, point in pins:
             anchor_a, anchor_b = a.world_to_local(point), b.world_to_local(point)
-            space.add(pymunk.PivotJoint(a, b, anchor_a, anchor_b))
+            self.pins.append(pymunk.PivotJoint(a, b, anchor_a, anchor_b))
+            space.add(self.pins[-1])
             self._joint_index.append((self.bodies.index(a), self.bodies.index(b),
                                       tuple(anchor_a), tuple(anchor_b)))
         # GearJoint(a, b, phase, ratio) holds ratio * angle_b - angle_a = phase
-        space.add(pymunk.GearJoint(self.chassis, self.rocker, 0.0, differential_ratio))
+        self.gear = pymunk.GearJoint(self.chassis, self.rocker, 0.0, differential_ratio)
+        space.add(self.gear)
         self.space = space
         # Raw Chipmunk handles for the per-step code: pymunk's properties build a Vec2d
         # per access and Space.step adds Python bookkeeping (body checks, post-step
@@ -480,6 +504,51 @@ class PlanarRover:
         return max(MIN_INTERNAL_STEP, self.masses.wheel_mass / largest)
 
     # -- state ---------------------------------------------------------------------
+    def get_state(self):
+        """Everything the next steps depend on, as plain numbers (for an FMU state).
+
+        The bodies' (x, z, vx, vz, angle, spin), the joints' accumulated impulses (the
+        warm start of the joint solver), the length of the last internal step (which
+        scales that warm start), and the controllers' integrals. Restored by
+        :meth:`set_state` into a rover built with the same parameters, the next steps
+        give the same numbers bit for bit.
+
+        Returns
+        -------
+        dict
+        """
+        pins = [_doubles(j._constraint, PIVOT_JACC_OFFSET, 2) for j in self.pins]
+        gear = _doubles(self.gear._constraint, GEAR_JACC_OFFSET, 1)[0]
+        dt = _doubles(self._space_ptr, SPACE_DT_OFFSET, 1)[0]
+        if not (all(math.sqrt(x * x + z * z) == j.impulse for (x, z), j in zip(pins, self.pins))
+                and abs(gear) == self.gear.impulse and dt == self.space.current_time_step):
+            raise ValueError("the FMU state cannot be saved: this Chipmunk build does not "
+                             "lay out its joints as Chipmunk 7.0 (pymunk 7)")
+        return {"bodies": self._read_state(), "pins": pins, "gear": gear, "dt": dt,
+                "motors": [c.integral for c in self.controllers],
+                "speed_loop": None if self.speed_loop is None else self.speed_loop.integral}
+
+    def set_state(self, state):
+        """Restore a state of :meth:`get_state` (of a rover with the same parameters)."""
+        bodies = state["bodies"]
+        for k, b in enumerate(self._body_ptr):
+            x, z, vx, vz, angle, spin = bodies[6 * k:6 * k + 6]
+            lib.cpBodySetAngle(b, angle)
+            lib.cpBodySetPosition(b, (x, z))
+            lib.cpBodySetVelocity(b, (vx, vz))
+            lib.cpBodySetAngularVelocity(b, spin)
+        for joint, impulse in zip(self.pins, state["pins"]):
+            _set_doubles(joint._constraint, PIVOT_JACC_OFFSET, impulse)
+        _set_doubles(self.gear._constraint, GEAR_JACC_OFFSET, [state["gear"]])
+        _set_doubles(self._space_ptr, SPACE_DT_OFFSET, [state["dt"]])
+        for controller, integral in zip(self.controllers, state["motors"]):
+            controller.integral = integral
+        if self.speed_loop is not None:
+            self.speed_loop.integral = state["speed_loop"]
+        self._state = self._read_state()
+        if self._state != list(bodies):
+            raise ValueError("the FMU state's body positions could not be restored exactly")
+
     def _read_state(self):
         """(x, z, vx, vz, angle, spin) of every body (pymunk axes and signs), one flat
         list in the order of :attr:`bodies`."""

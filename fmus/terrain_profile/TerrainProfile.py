@@ -22,7 +22,7 @@ QUERIES = tuple((i, f"x[{i}]", f"height[{i}]", f"slope[{i}]") for i in WHEELS)
 class TerrainProfile(LunarSlave):
     description = ("Lunar terrain profile (PSD roughness, the paper's obstacles, landing-area "
                    "cuts): ground height and slope at three query abscissae")
-    can_handle_state = True  # stateless apart from the profile built from the parameters
+    can_handle_state = True  # no state apart from the profile, rebuilt from the parameters
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -61,10 +61,13 @@ class TerrainProfile(LunarSlave):
         self._profile = None
         self._outside_logged = set()
 
-    def setup(self):
+    def build(self):
         self._profile = build_profile(
             self["surface"], self["seed"], self["length"], self["resolution"], self["run_in"],
             self["obstacle.height"], self["obstacle.length"], self["obstacle.angle"])
+
+    def setup(self):
+        self.build()
         self["rms"] = self._profile.rms
         self._answer_queries()
 

@@ -106,7 +106,7 @@ OUTPUTS = (
 class WheelSoil(LunarSlave):
     description = ("Wheel-soil force element of the semistep walking wheel: Coulomb vane "
                    "thrust, Bekker sinkage and resistances, Janosi slip (one wheel)")
-    can_handle_state = True  # stateless apart from the model built from the parameters
+    can_handle_state = True  # no state apart from the model, rebuilt from the parameters
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -158,10 +158,13 @@ class WheelSoil(LunarSlave):
             values[field] = value if value != getattr(DEFAULT_SOIL, field) else getattr(base, field)
         return name, Soil(**values)
 
-    def setup(self):
+    def build(self):
         wheel = VaneWheel(**{field: self[name] for field, name in PARAMETER_NAMES.items()})
         self.contact_model = WheelSoilModel(wheel, self.soil()[1], self["contact.damping"],
                                             self["slip_v_min"], self["bulldozing.enabled"] == 1)
+
+    def setup(self):
+        self.build()
         try:
             self._update()
         except SinkageOutOfRange as exc:
