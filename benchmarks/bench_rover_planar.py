@@ -48,6 +48,7 @@ def static_inputs(model):
         for key, *_ in LOAD_INPUTS:
             inputs[f"wheel[{i}].{key}"] = LOADS.get(key, 0.0)
         inputs[f"wheel[{i}].Fz"] = weight / 3.0
+        inputs[f"wheel[{i}].z0"] = model[f"wheel[{i}].z"]  # the ground's spring about it
     return inputs
 
 

@@ -66,8 +66,10 @@ WHEEL_STATE = ("x", "z", "vx", "vz", "omega", "angle")
 LOAD_JACOBIAN = ("dFx_dz", "dFx_dvx", "dFx_dvz", "dFx_domega", "dFz_dvx", "dFz_domega",
                  "dMy_dz", "dMy_dvx", "dMy_dvz", "dMy_domega")
 WHEEL_FORCES = ("force.x", "force.z", "torque", "stiffness", "damping") + LOAD_JACOBIAN
-#: The rover inputs WHEEL_FORCES connect to, per wheel, in the same order.
-ROVER_LOADS = ("Fx", "Fz", "My", "kz", "cz") + LOAD_JACOBIAN
+#: The wheel state the forces and their Jacobian were evaluated at (the expansion point).
+WHEEL_ORIGIN = ("origin.z", "origin.vx", "origin.vz", "origin.omega")
+#: The rover inputs WHEEL_FORCES + WHEEL_ORIGIN connect to, per wheel, in the same order.
+ROVER_LOADS = ("Fx", "Fz", "My", "kz", "cz") + LOAD_JACOBIAN + ("z0", "vx0", "vz0", "omega0")
 WHEEL_RECORD = WHEEL_FORCES + ("sinkage", "slip", "normal_force", "thrust",
                                "resistance.compaction", "resistance.bulldozing",
                                "drawbar_pull", "contact_radius")
@@ -91,7 +93,7 @@ def connections():
         links.append(("terrain", f"slope[{i}]", wheel, "ground.slope"))
         links += [("rover", f"wheel[{i}].{s}", wheel, f"wheel.{s}") for s in WHEEL_STATE]
         links += [(wheel, out, "rover", f"wheel[{i}].{inp}")
-                  for out, inp in zip(WHEEL_FORCES, ROVER_LOADS)]
+                  for out, inp in zip(WHEEL_FORCES + WHEEL_ORIGIN, ROVER_LOADS)]
     return links
 
 
@@ -410,12 +412,20 @@ def _run(case, handles, params, progress, max_time):
     terrain_ground = terrain.getter(TERRAIN_OUT)
     wheel_inputs = [w.setter(tuple(f"wheel.{s}" for s in WHEEL_STATE)
                              + ("ground.height", "ground.slope")) for w in wheels]
-    wheel_outputs = [w.getter(WHEEL_RECORD) for w in wheels]
+    # the recorded outputs, then the expansion point (not recorded: in this scheme it is
+    # the rover's wheel state at t_k, which is)
+    wheel_outputs = [w.getter(WHEEL_RECORD + WHEEL_ORIGIN) for w in wheels]
     terrain_step = terrain.stepper()
     wheel_steps = [w.stepper() for w in wheels]
     rover_step = rover.stepper()
-    nf = len(WHEEL_FORCES)
-    forces = np.empty(3 * nf)
+    nf, nl = len(WHEEL_FORCES), len(ROVER_LOADS)
+    n_wheel = len(WHEEL_RECORD)
+    forces = np.empty(3 * nl)
+
+    def wheel_loads(j, out):
+        """The rover's load inputs of wheel j from that wheel's outputs."""
+        forces[nl * j:nl * j + nf] = out[:nf]
+        forces[nl * j + nf:nl * (j + 1)] = out[n_wheel:]
     inputs = [np.empty(8) for _ in wheels]
 
     def ground_to_wheels(state, ground):
@@ -437,7 +447,7 @@ def _run(case, handles, params, progress, max_time):
         ground_to_wheels(state, np.asarray(terrain_ground()))
         for j, (w, get) in enumerate(zip(wheels, wheel_outputs)):
             w.exit()
-            forces[nf * j:nf * (j + 1)] = get()[:nf]
+            wheel_loads(j, get())
         rover_forces(forces)
     except FmuCallError as exc:
         raise ValueError(f"{exc.instance} rejected its parameters: "
@@ -451,7 +461,6 @@ def _run(case, handles, params, progress, max_time):
     n_max = int(math.ceil(max_time / h))
     columns = record_columns()
     data = np.empty((n_max + 1, len(columns)))
-    n_wheel = len(WHEEL_RECORD)
     c_state = 1 + n_direct                 # columns: rover, recorded wheel states,
     c_ground = c_state + len(recorded_state)   # terrain, then the three wheels
     c_wheels = [c_ground + 6 + n_wheel * j for j in range(3)]
@@ -473,8 +482,8 @@ def _run(case, handles, params, progress, max_time):
             for j in range(3):
                 wheel_steps[j](t, h)
                 out = wheel_outputs[j]()
-                row[c_wheels[j]:c_wheels[j] + n_wheel] = out
-                forces[nf * j:nf * (j + 1)] = out[:nf]
+                row[c_wheels[j]:c_wheels[j] + n_wheel] = out[:n_wheel]
+                wheel_loads(j, out)
             rows = k + 1
             if state[rear_x] > end or k == n_max:
                 break

@@ -5,7 +5,8 @@ is flat at height ``heights[i]``) and, optionally, a viscous rolling contact tha
 the contact point towards rolling without slip. Its outputs follow the interface
 contract (docs/architecture.md): world-axis force, forward-rolling moment, and their
 Jacobian with respect to the wheel state (kz = -dFz/dz, cz = -dFz/dvz, the traction's
-slopes in vx and omega; the other entries are zero).
+slopes in vx and omega; the other entries are zero), and the wheel state they were
+evaluated at.
 """
 from dataclasses import dataclass
 
@@ -51,7 +52,8 @@ class StandInGround:
                          "kz": self.stiffness if contact else 0.0,
                          "cz": self.damping if contact else 0.0,
                          "dFx_dvx": -c, "dFx_domega": c * r,
-                         "dMy_dvx": c * r, "dMy_domega": -c * r * r})
+                         "dMy_dvx": c * r, "dMy_domega": -c * r * r,
+                         "z0": z, "vx0": vx, "vz0": vz, "omega0": omega})
             values.update({f"wheel[{i}].{key}": value for key, value in load.items()})
         return values
 

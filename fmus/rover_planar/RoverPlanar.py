@@ -13,7 +13,8 @@ from rover_planar.linkage import Linkage
 from rover_planar.multibody import BlowUp, Drive, MassModel, PlanarRover, SpeedControl
 
 #: The wheel-load inputs of one wheel, in the order of PlanarRover.advance's loads:
-#: (name, unit, description).
+#: (name, unit, description); the load, its Jacobian and the wheel state they were
+#: evaluated at.
 LOAD_INPUTS = (
     ("Fx", "N", "soil force x on wheel {i}"),
     ("Fz", "N", "soil force z on wheel {i}"),
@@ -30,7 +31,15 @@ LOAD_INPUTS = (
     ("dMy_dvx", "N.s", "dMy/dvx of the soil moment on wheel {i}"),
     ("dMy_dvz", "N.s", "dMy/dvz of the soil moment on wheel {i}"),
     ("dMy_domega", "N.m.s/rad", "dMy/domega of the soil moment on wheel {i}"),
+    # the expansion point: connect from the WheelSoil outputs origin.* (docs/architecture.md)
+    ("z0", "m", "centre height of wheel {i} the load and its Jacobian were evaluated at"),
+    ("vx0", "m/s", "centre velocity x of wheel {i} the load was evaluated at"),
+    ("vz0", "m/s", "centre velocity z of wheel {i} the load was evaluated at"),
+    ("omega0", "rad/s", "spin rate of wheel {i} the load was evaluated at"),
 )
+#: Start values of the load inputs that do not start at 0: the expansion point's height
+#: is the wheels' start height with the default initial.z.
+LOAD_STARTS = {"z0": 0.15}
 
 #: Default speed command: 200 m/h (the paper's straight-driving speed) [m/s].
 SPEED_200_M_PER_H = 200.0 / 3600.0
@@ -100,7 +109,8 @@ class RoverPlanar(LunarSlave):
                    description="commanded forward speed (default 200 m/h)")
         for i in WHEEL_IDS:
             for key, unit, text in LOAD_INPUTS:
-                self.input(f"wheel[{i}].{key}", 0.0, unit=unit, description=text.format(i=i))
+                self.input(f"wheel[{i}].{key}", LOAD_STARTS.get(key, 0.0), unit=unit,
+                           description=text.format(i=i))
         for i in WHEEL_IDS:
             self.output(f"query[{i}].x", unit="m",
                         description=f"terrain query abscissa of wheel {i}: its centre x")

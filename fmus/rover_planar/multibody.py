@@ -74,6 +74,8 @@ MIN_INTERNAL_STEP = 1e-5
 JOINT_GAP_LIMIT = 0.005
 
 WHEELS = (0, 1, 2)
+#: Load values per wheel before the expansion point (PlanarRover.advance).
+LOAD_SIZE = 15
 BODY_NAMES = ("chassis", "rocker", "bogie", "wheel 1", "wheel 2", "wheel 3")
 
 #: Byte offsets, in Chipmunk 7's structs (chipmunk_structs.h, 64-bit), of the state
@@ -357,11 +359,17 @@ class PlanarRover:
         h : float
             Communication step [s], > 0.
         loads : sequence of 3 tuples
-            Per wheel (front, middle, rear): the 15 load values at the communication
-            point (force, moment and their Jacobian in the contract's order, see
-            :func:`~rover_planar.wheel_load.linearized_wheel_load`); applied through
-            :func:`~rover_planar.wheel_load.linearized_wheel_load`, the moment's slope
-            in the spin rate implicitly (:meth:`~rover_planar.drive.WheelSpeedPI.step`).
+            Per wheel (front, middle, rear): the 15 load values (force, moment and their
+            Jacobian in the contract's order, see
+            :func:`~rover_planar.wheel_load.linearized_wheel_load`), then the wheel
+            state they were evaluated at, the expansion point: z0 [m], vx0, vz0 [m/s],
+            omega0 [rad/s] (forward rolling). Applied through
+            :func:`~rover_planar.wheel_load.linearized_wheel_load` about that point
+            (docs/architecture.md: the point travels with the Jacobian, so the
+            expansion is right whether the load was evaluated at this step's start
+            state, as in a Gauss-Seidel master, or one step earlier, as in a Jacobi
+            one), the moment's slope in the spin rate implicitly
+            (:meth:`~rover_planar.drive.WheelSpeedPI.step`).
         speed_command : float
             Commanded forward speed [m/s]. Each motor's reference for the wheel's spin
             rate relative to its link is u / wheel radius, u = speed_command without
@@ -416,15 +424,15 @@ class PlanarRover:
         rocker, bogie = self._carrier_ptr
         chassis = self._body_ptr[0]
         # per wheel: handle, carrier slot (0 rocker, 1 bogie), controller, the 15 load
-        # values, and the state the soil model saw: z0, vx0, vz0 and the pymunk spin
-        # (minus the forward-rolling omega0) (bound methods and locals: this loop is the
-        # FMU's hot path)
+        # values, and the state the soil model saw (the expansion point): z0, vx0, vz0
+        # and the pymunk spin, minus the forward-rolling omega0 (bound methods and
+        # locals: this loop is the FMU's hot path)
         stations = []
         for w, slot, ctrl, load in zip(self._wheel_ptr, self._carrier_index,
                                        self.controllers, loads):
-            velocity = get_vel(w)
-            stations.append((w, slot, ctrl.step, tuple(map(float, load)), get_pos(w).y,
-                             velocity.x, velocity.y, get_spin(w)))
+            z0, vx0, vz0, omega0 = map(float, load[LOAD_SIZE:])
+            stations.append((w, slot, ctrl.step, tuple(map(float, load[:LOAD_SIZE])), z0,
+                             vx0, vz0, -omega0))
         wheel_load = linearized_wheel_load
         vc_start = vc = get_vel(chassis).y
         peak = 0.0

@@ -21,6 +21,8 @@ CHIPMUNK_FUNCTIONS = ("cpSpaceStep", "cpBodyGetPosition", "cpBodyGetVelocity",
 #: Length of the loop's output: 6 summary values, 6 state values of 6 bodies, and the
 #: 3 bound figures (PlanarRover.bound_figures).
 OUT_SIZE = 6 + 6 * 6 + 3
+#: Load values per wheel: the 15 of the load and its Jacobian, the expansion point (4).
+STATION_SIZE = 19
 
 
 class Core(ctypes.Structure):
@@ -71,7 +73,7 @@ class NativeSubsteps:
         self._core = core
         self._core_ref = ctypes.byref(core)
         self._function = function
-        self._loads = (ctypes.c_double * 45)()
+        self._loads = (ctypes.c_double * (3 * STATION_SIZE))()
         self._integral = (ctypes.c_double * 3)()
         self._out = (ctypes.c_double * OUT_SIZE)()
 
@@ -80,7 +82,7 @@ class NativeSubsteps:
 
         Parameters
         ----------
-        loads : sequence of 3 sequences of 15 floats
+        loads : sequence of 3 sequences of 19 floats
             As in PlanarRover.advance.
         integrals : list of 3 floats
             The motors' integrals [N.m]; updated in place.

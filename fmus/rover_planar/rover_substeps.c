@@ -38,7 +38,8 @@ typedef struct {
     double joint_anchor[5][4];
 } Core;
 
-enum { LOAD_SIZE = 15 };
+/* per wheel: the 15 load values, then the expansion point z0, vx0, vz0, omega0 */
+enum { LOAD_SIZE = 15, STATION_SIZE = 19 };
 
 /* rover_planar.wheel_load.linearized_wheel_load; returns my_omega, writes fx, fz, my */
 static double wheel_load(const double* L, double dz, double dvx, double dvz, double domega,
@@ -102,7 +103,8 @@ static void bound_figures(const Core* c, const double* s, double* figures) {
 }
 
 /*
- * n internal steps of dt under the 3 x 15 load values (wheel order front, middle, rear).
+ * n internal steps of dt under the 3 x 19 load values (wheel order front, middle, rear):
+ * the 15 load values and the expansion point (z0, vx0, vz0, omega0) of each wheel.
  * integral[3]: the motors' integrals, updated. out[0..5]: chassis vz at the start and at
  * the end, the signed internal-step acceleration of largest magnitude, and the sums of
  * the three drive torques; out[6 + 6 k ...]: x, y, vx, vy, angle, spin of body k after
@@ -115,12 +117,11 @@ void rover_substeps(const Core* c, const double* loads, double* integral, double
     static const int slot[3] = {0, 1, 1};
     double z0[3], vx0[3], vz0[3], spin0[3];
     for (int i = 0; i < 3; ++i) {
-        cpBody* w = c->body[3 + i];
-        Vect v = c->get_velocity(w);
-        z0[i] = c->get_position(w).y;
-        vx0[i] = v.x;
-        vz0[i] = v.y;
-        spin0[i] = c->get_spin(w);
+        const double* origin = loads + STATION_SIZE * i + LOAD_SIZE;
+        z0[i] = origin[0];
+        vx0[i] = origin[1];
+        vz0[i] = origin[2];
+        spin0[i] = -origin[3];
     }
     double vc_start = c->get_velocity(chassis).y, vc = vc_start;
     double peak = 0.0, sum[3] = {0.0, 0.0, 0.0};
@@ -132,7 +133,7 @@ void rover_substeps(const Core* c, const double* loads, double* integral, double
             Vect v = c->get_velocity(w);
             double spin = c->get_spin(w);
             double fx, fz, my;
-            double slope = wheel_load(loads + LOAD_SIZE * i,
+            double slope = wheel_load(loads + STATION_SIZE * i,
                                       c->get_position(w).y + v.y * dt - z0[i],
                                       v.x - vx0[i], v.y - vz0[i], spin0[i] - spin,
                                       &fx, &fz, &my);

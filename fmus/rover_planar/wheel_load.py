@@ -12,8 +12,11 @@ expansion
 
     F(t) = F0 + (dF/dq) (q(t) - q0)      for F = Fx, Fz, My,
 
-where the 0 values are those of the communication point (q0: the wheel state the soil
-model saw), and nothing (Fx = Fz = My = 0) once the expanded Fz reaches zero from a
+where F0 and dF/dq are the soil model's outputs and q0 the wheel state it evaluated them
+at, which it gives with them (the rover's inputs wheel[i].z0 ...: the expansion point
+travels with the Jacobian, so the expansion is right whether a Gauss-Seidel master
+evaluated the soil at the rover's state at the start of the step or a Jacobi engine one
+step earlier; docs/architecture.md), and nothing (Fx = Fz = My = 0) once the expanded Fz reaches zero from a
 positive Fz0: the wheel has left the ground. This is the linearly-implicit (first-order)
 interface treatment of co-simulation practice: Arnold, Clauss, Schierz, "Error analysis
 and error estimates for co-simulation in FMI for model exchange and co-simulation V2.0",
@@ -47,11 +50,11 @@ def linearized_wheel_load(load, dz, dvx, dvz, domega):
         [N.s/m], dFx/domega [N.s/rad], dFz/dvx [N.s/m], dFz/domega [N.s/rad], dMy/dz [N],
         dMy/dvx, dMy/dvz [N.s], dMy/domega [N.m.s/rad] (the contract's order).
     dz : float
-        Wheel centre height now minus at the communication point [m].
+        Wheel centre height now minus at the expansion point q0 [m].
     dvx, dvz : float
-        Wheel centre velocity now minus at the communication point [m/s].
+        Wheel centre velocity now minus at the expansion point [m/s].
     domega : float
-        Wheel spin rate (forward rolling) now minus at the communication point [rad/s].
+        Wheel spin rate (forward rolling) now minus at the expansion point [rad/s].
 
     Returns
     -------

@@ -65,6 +65,12 @@ INPUTS = (
 )
 #: The inputs that enter the forces, in the argument order of WheelSoilModel.evaluate.
 MODEL_INPUTS = tuple(name for name, *_ in INPUTS if name != "wheel.x")
+#: The expansion point of the load's linearization: the wheel state the outputs were
+#: evaluated at, given back with them so that the rover expands about it whatever the
+#: engine's order (docs/architecture.md); (output, input it echoes, unit, description).
+ORIGIN = tuple((f"origin.{key}", f"wheel.{key}", unit,
+                f"wheel.{key} the forces and their Jacobian were evaluated at")
+               for key, unit in (("z", "m"), ("vx", "m/s"), ("vz", "m/s"), ("omega", "rad/s")))
 
 #: Outputs and the ContactForces fields they come from (the same order).
 OUTPUTS = (
@@ -137,9 +143,12 @@ class WheelSoil(LunarSlave):
             self.input(name, start, unit=unit, description=description)
         for name, _, unit, description in OUTPUTS:
             self.output(name, unit=unit, description=description, depends=MODEL_INPUTS)
+        for name, source, unit, description in ORIGIN:
+            self.output(name, unit=unit, description=description, depends=(source,))
         #: The WheelSoilModel built from the parameters (in exitInitializationMode).
         self.contact_model = None
         self._output_names = tuple(name for name, *_ in OUTPUTS)
+        self._origin_names = tuple(name for name, *_ in ORIGIN)
 
     def soil(self):
         """The soil of the parameters: the selected set, with every soil.* parameter that
@@ -190,3 +199,4 @@ class WheelSoil(LunarSlave):
             raise ValueError(f"input 'ground.slope' = {slope:g} rad is out of range: "
                              "must be in (-pi/2, pi/2)")
         values.update(zip(self._output_names, self.contact_model.evaluate(*state)))
+        values.update(zip(self._origin_names, state[:4]))
