@@ -31,9 +31,9 @@ import pytest  # noqa: E402
 
 from cosim import master, ssp  # noqa: E402
 
-#: Communication step of the comparison [s]: the Jacobi engines need it this small
+#: Communication step of the comparison [s]: the one the archive declares
 #: (docs/interoperability.md); the master runs the same step.
-STEP = 0.002
+STEP = ssp.standard_step()
 STOP = 6.0                 # s of simulated time
 WINDOW = (1.0, STOP)       # s, after the wheels have settled into the soil
 COMPARED = "rough_mare_200"
@@ -43,7 +43,7 @@ NAMES = ("chassis.z", "chassis.az", "chassis.vx")
 RMS_TOLERANCE = 0.05       # relative, RMS of chassis.az
 PEAK_TOLERANCE = 0.10      # relative, largest |chassis.az|
 Z_TOLERANCE = 0.1e-3       # m, largest difference of chassis.z
-ENGINES = ("ecos", "libcosim", "fmpy_jacobi")
+ENGINES = ("ecos", "libcosim", "fmpy")
 
 
 def engine_cases(step=STEP):
@@ -117,49 +117,15 @@ def run_libcosim(path, set_name, step):
     return np.array(t), np.array(rows)
 
 
-def run_fmpy_plain(path, set_name, step):
-    """fmpy.ssp.simulate_ssp as it is (its connectors start at 0.0)."""
+def run_fmpy(path, set_name, step):
+    """fmpy.ssp.simulate_ssp as it is: no initialization exchange, every connector
+    starts at 0.0 (the wheels cope with that first step, docs/interoperability.md); a row
+    labelled t holds the values at t + h."""
     from fmpy.ssp.simulation import simulate_ssp
     from fmpy.ssp.ssd import read_ssv
     result = simulate_ssp(str(path), stop_time=STOP, step_size=step,
                           parameter_set=read_ssv(str(path), resource=f"resources/{set_name}.ssv"))
     return result["time"] + step, np.column_stack([result[f"rover.{n}"] for n in NAMES])
-
-
-def run_fmpy_jacobi(path, set_name, step):
-    """fmpy.ssp's reading of the SSD (components, connectors, connections, the .ssv
-    set) and its instantiate/do_step functions in simulate_ssp's Jacobi loop, with one
-    change: the connectors start from the FMUs' initial outputs instead of 0.0."""
-    from fmpy import extract
-    from fmpy.ssp import simulation as fs
-    from fmpy.ssp.ssd import read_ssd, read_ssv
-
-    ssd = read_ssd(str(path))
-    fs.add_path(ssd.system)
-    components = fs.find_components(ssd.system)
-    connections = fs.get_connections(ssd.system)
-    unzipdir = extract(str(path))
-    parameters = read_ssv(str(path), resource=f"resources/{set_name}.ssv")
-    for component in components:
-        fs.instantiate_fmu(component, unzipdir, 0.0, STOP, parameters)
-        for connector in component.connectors:
-            if connector.kind == "output":
-                connector.value = fs.get_value(component, connector.name)
-    rover = next(c for c in components if c.name == "rover")
-    t, rows = [], []
-    try:
-        for k in range(int(round(STOP / step))):
-            for start, end in connections:
-                end.value = start.value
-            for component in components:
-                fs.do_step(component, k * step, step)
-            t.append((k + 1) * step)
-            rows.append([fs.get_value(rover, n) for n in NAMES])
-    finally:
-        for component in components:
-            fs.free_fmu(component)
-        shutil.rmtree(unzipdir, ignore_errors=True)
-    return np.array(t), np.array(rows)
 
 
 # -- running them -----------------------------------------------------------------------
@@ -242,6 +208,20 @@ def test_engine_agrees_with_the_master(runs, engine):
     assert m["dz"] <= Z_TOLERANCE, m
 
 
+def test_libcosim_agrees_at_twice_the_archives_step_on_rough_mare(tmp_path):
+    """The expansion point travels with the load (docs/architecture.md): on rough mare a
+    Jacobi engine is right even at 0.01 s (+139 % in RMS before it did)."""
+    step = 2.0 * STEP
+    path = ssp.write_ssp(tmp_path / "coarse.ssp", engine_cases(step), default=COMPARED)
+    procs = {e: start(e, path, COMPARED, tmp_path / f"{e}.npz", step) for e in ("ours", "libcosim")}
+    (code, log, ref), (code2, log2, res) = (finish(procs[e], tmp_path / f"{e}.npz")
+                                            for e in ("ours", "libcosim"))
+    assert code == 0 and code2 == 0, (log + log2)[-3000:]
+    m = window_metrics(res["t"], res["y"], ref["t"], ref["y"])
+    assert abs(m["rms"] / m["rms_ref"] - 1) <= RMS_TOLERANCE, m
+    assert abs(m["peak"] / m["peak_ref"] - 1) <= PEAK_TOLERANCE, m
+
+
 def test_ecos_selects_parameter_sets_by_name(engine_ssp, tmp_path):
     for name, case in engine_cases().items():
         code, log, res = finish(start("ecos_sets", engine_ssp, name, tmp_path / f"{name}.npz"),
@@ -249,17 +229,6 @@ def test_ecos_selects_parameter_sets_by_name(engine_ssp, tmp_path):
         assert code == 0, log[-3000:]
         surface, speed = res["y"][0]
         assert (int(surface), speed) == (master.SURFACES[case.surface], pytest.approx(case.speed))
-
-
-def test_fmpy_simulate_ssp_starts_its_connectors_at_zero(engine_ssp, tmp_path):
-    """fmpy.ssp.simulate_ssp gives every input 0.0 on the first step: the wheels get
-    z = 0 (their centres at the ground) and discard the step. This is why the fmpy
-    comparison runs fmpy.ssp's pieces with initialized connectors (run_fmpy_jacobi)."""
-    code, log, _ = finish(start("fmpy_plain", engine_ssp, COMPARED, tmp_path / "x.npz"),
-                          tmp_path / "x.npz")
-    assert code != 0
-    assert "fmi2DoStep failed with status 2 (discard)" in log
-    assert "wheel.z = 0 m" in log
 
 
 # -- the ecos command-line engine (the README example) -----------------------------------

@@ -4,6 +4,7 @@ steps, fixed parameters after initialization, bounds and the DefaultExperiment."
 import pytest
 from fmpy import read_model_description
 
+from cosim import ssp
 from cosim.build import ensure_fmu
 from cosim.fmi_host import FmuCallError, FmuInstance
 
@@ -121,7 +122,10 @@ def test_documented_ranges_default_experiment_and_unambiguous_names(fmu):
                 None if v.max is None else float(v.max)) == (lo, hi), var
     experiment = md.defaultExperiment
     assert experiment is not None and float(experiment.startTime) == 0.0
-    assert float(experiment.stopTime) > 0.0 and float(experiment.stepSize) > 0.0
+    # the system's default case at the archive's step
+    default = ssp.standard_cases()[ssp.DEFAULT_SET]
+    assert float(experiment.stopTime) == pytest.approx(ssp.nominal_stop_time(default))
+    assert float(experiment.stepSize) == ssp.standard_step()
     # structured naming: no variable is also the parent of another ("a" beside "a.b"
     # or "a[1]"), and no parent is both a record and an array ("a.b" beside "a[1].c")
     parents = {}
@@ -184,3 +188,32 @@ def test_fmu_state_round_trip_is_bit_exact_also_in_a_fresh_instance(fmu):
     finally:
         first.close()
         fresh.close()
+
+
+def test_wheel_copes_with_a_first_step_that_no_exchange_prepared():
+    """fmpy.ssp.simulate_ssp sets every input to 0.0 for the first step (the wheel's
+    centre at the ground, outside the model): the wheel keeps the outputs of its initial
+    state, which origin.* names, with a warning; later such inputs are a discard."""
+    path = ensure_fmu("WheelSoil")
+    inst = FmuInstance(path, "wheel_first")
+    names = ["force.z", "stiffness", "origin.z", "origin.vx"]
+    zeros = {n: 0.0 for n in ("wheel.x", "wheel.z", "wheel.vx", "wheel.vz", "wheel.omega",
+                              "wheel.angle", "ground.height", "ground.slope")}
+    try:
+        inst.initialize()
+        initial = inst.get(names)
+        assert initial[2] == 0.15
+        inst.set(zeros)
+        inst.step(0.0, 0.005)
+        assert inst.get(names) == initial
+        assert any("first step: the inputs put the wheel outside the model" in m
+                   for m in inst.messages), inst.messages
+        inst.set({"wheel.z": 0.14})
+        inst.step(0.005, 0.005)
+        assert inst.get(["origin.z"]) == [0.14] and inst.get(["force.z"])[0] > 0.0
+        inst.set({"wheel.z": 0.0})
+        with pytest.raises(FmuCallError) as error:
+            inst.step(0.01, 0.005)
+        assert error.value.status == 2  # fmi2Discard
+    finally:
+        inst.close()

@@ -25,7 +25,35 @@ def container(tmp_path_factory):
                            "--out", str(folder / "LunarRover.fmu")],
                           capture_output=True, text=True, cwd=ROOT, timeout=600)
     assert proc.returncode == 0, proc.stderr
+    assert "error" not in (proc.stdout + proc.stderr).lower(), proc.stdout + proc.stderr
     return path, folder / "LunarRover.fmu"
+
+
+def test_container_names_units_and_stop_time(container):
+    """Every exposed name is <instance>.<variable>, every Real has the unit of the
+    variable it shows, the stop time is the set's nominal drive time."""
+    from fmpy import read_model_description
+    path, fmu = container
+    md = read_model_description(str(fmu))
+    system = ssp.read_ssp(path)
+    units = {}
+    with zipfile.ZipFile(path) as z:
+        for inst, f in system.components.items():
+            (Path(fmu).parent / inst).mkdir(exist_ok=True)
+            target = Path(fmu).parent / inst / "x.fmu"
+            target.write_bytes(z.read(f.entry))
+            units[inst] = {v.name: v.unit for v in read_model_description(str(target)).modelVariables}
+    exposed = [v for v in md.modelVariables if v.causality != "independent"]
+    assert len(exposed) > 100
+    for v in exposed:
+        inst, _, name = v.name.partition(".")
+        assert inst in master.INSTANCES and name in units[inst], v.name
+        if v.type == "Real":
+            assert v.unit == units[inst][name], v.name
+    assert "rover.speed_command" in {v.name for v in md.modelVariables if v.causality == "input"}
+    assert "wheel1.thrust_max.passive" in {v.name for v in exposed}
+    case = ssp.load_case(path)[2]
+    assert float(md.defaultExperiment.stopTime) == pytest.approx(ssp.nominal_stop_time(case))
 
 
 def test_container_is_a_valid_fmu_holding_the_five_instances(container):

@@ -31,7 +31,7 @@ from pythonfmu.variables import Integer, Real
 #: 2 m of run-in and the 10 m section: 216 s) at the communication step the SSP
 #: archive declares (cosim/ssp.py, docs/interoperability.md).
 SYSTEM_STOP_TIME = 216.0
-SYSTEM_STEP = 0.01
+SYSTEM_STEP = 0.005
 
 
 class FmuError(Exception):

@@ -112,7 +112,7 @@ OUTPUTS = (
 class WheelSoil(LunarSlave):
     description = ("Wheel-soil force element of the semistep walking wheel: Coulomb vane "
                    "thrust, Bekker sinkage and resistances, Janosi slip (one wheel)")
-    can_handle_state = True  # no state apart from the model, rebuilt from the parameters
+    can_handle_state = True  # the model is rebuilt from the parameters
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -147,6 +147,7 @@ class WheelSoil(LunarSlave):
             self.output(name, unit=unit, description=description, depends=(source,))
         #: The WheelSoilModel built from the parameters (in exitInitializationMode).
         self.contact_model = None
+        self._stepped = False  # a step has been taken since the initialization
         self._output_names = tuple(name for name, *_ in OUTPUTS)
         self._origin_names = tuple(name for name, *_ in ORIGIN)
 
@@ -174,6 +175,7 @@ class WheelSoil(LunarSlave):
 
     def setup(self):
         self.build()
+        self._stepped = False
         try:
             self._update()
         except SinkageOutOfRange as exc:
@@ -183,7 +185,24 @@ class WheelSoil(LunarSlave):
         try:
             self._update()
         except SinkageOutOfRange as exc:
-            raise DiscardStep(str(exc)) from None
+            if self._stepped:
+                raise DiscardStep(str(exc)) from None
+            # The first step, with inputs no exchange has set: a host that passes no
+            # values before the first step (fmpy.ssp.simulate_ssp starts every connector
+            # at 0.0, the wheel centre at the ground) gets the outputs of the initial
+            # state, which origin.* names, so the load it passes on is still true.
+            self.warn(f"first step: the inputs put the wheel outside the model ({exc}), as "
+                      "from a host that passed no values before the first step; the "
+                      "outputs stay those of the initial state (origin.* = "
+                      f"{[self[n] for n in self._origin_names]}), the next step evaluates "
+                      "the inputs it gets")
+        self._stepped = True
+
+    def get_state(self):
+        return {"stepped": self._stepped}
+
+    def set_state(self, state):
+        self._stepped = state["stepped"]
 
     def feedthrough(self):
         try:
