@@ -972,6 +972,16 @@ def _complete_container_description(fmu_path, fmus, stop_time):
     os.replace(partial, fmu_path)
 
 
+class _MessageFilter:
+    """logging filter that drops the records whose message starts with ``prefix``."""
+
+    def __init__(self, prefix):
+        self.prefix = prefix
+
+    def filter(self, record):
+        return not record.getMessage().startswith(self.prefix)
+
+
 def write_container(ssp_path, out, parameter_set=None):
     """One FMI 2.0 co-simulation FMU of the whole system, made with fmu-manipulation-
     toolbox's FMU Container from the FMUs of an SSP, parameter set ``parameter_set``
@@ -1006,17 +1016,18 @@ def write_container(ssp_path, out, parameter_set=None):
                       for var, value in values.items()],
         }
         (folder / "container.json").write_text(json.dumps(description, indent=1))
-        # the toolbox reports the loop rover -> terrain -> wheels -> rover, which the rover
-        # breaks (its outputs depend on no input; CONTAINER_ORDER initializes it first)
+        # the toolbox (2.0: its initialization order ignores the ModelStructure) reports
+        # the loop rover -> terrain -> wheels -> rover, which the rover breaks: its
+        # outputs depend on no input, and CONTAINER_ORDER initializes it first
         toolbox_log = logging.getLogger("fmu_manipulation_toolbox")
-        level = toolbox_log.level
-        toolbox_log.setLevel(logging.ERROR)
+        rover_loop = _MessageFilter(f"Loop of links through the embedded FMU '{files['rover']}'")
+        toolbox_log.addFilter(rover_loop)
         try:
             Assembly("container.json", fmu_directory=folder).make_fmu()
         except AssemblyError as exc:
             raise SspError(f"fmu-manipulation-toolbox refused the container: {exc}") from None
         finally:
-            toolbox_log.setLevel(level)
+            toolbox_log.removeFilter(rover_loop)
         _complete_container_description(folder / out.name, fmus, nominal_stop_time(case))
         out.parent.mkdir(parents=True, exist_ok=True)
         shutil.move(folder / out.name, out)

@@ -9,7 +9,8 @@ ENGINE SSP SET STEP OUT``): the FMUs import their Python modules into the host p
 which must not leak into the test process, and libcosim aborts its process when an FMU
 fails. ``python tests/test_engines_ssp.py compare STEP [FMU_FOLDER]`` prints the
 comparison for another communication step (the figures of docs/interoperability.md),
-optionally with the FMUs of another build.
+optionally with the FMUs of another build; ``python tests/test_engines_ssp.py archive
+FOLDER`` the comparison on the whole default case of the standard archive.
 """
 import json
 import os
@@ -326,11 +327,47 @@ def compare(step, fmu_folder=None):
               f"largest chassis.z difference {m['dz'] * 1e3:.3g} mm")
 
 
+def compare_archive(folder):
+    """Print, for the archive ``python -m cosim.ssp write`` writes (into ``folder``), run
+    at the step it declares, set rough_mare_200, every engine's peak and RMS of
+    chassis.az against our master's over the master's analysis window."""
+    from cosim import results
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    path = ssp.write_ssp(folder / "rover.ssp", ssp.standard_cases())
+    _, ours = ssp.simulate_ssp(path, ssp.DEFAULT_SET)
+    figures = results.summary(ours)
+    t0, t1 = figures["window_s"]
+    print(f"archive step {ours.case.step:g} s, window {t0:.4g} to {t1:.4g} s: ours peak "
+          f"{figures['peak_az_m_s2']:.4g} m/s2, RMS {figures['rms_az_m_s2']:.4g} m/s2", flush=True)
+    window = (ours["time"] >= t0 - 1e-9) & (ours["time"] <= t1 + 1e-9)
+    reference = ours["rover.chassis.az"][window]
+    for engine in ENGINES:
+        out = folder / f"{engine}.npz"
+        code, log, res = finish(subprocess.Popen(
+            [sys.executable, __file__, "run", engine, str(path), ssp.DEFAULT_SET,
+             repr(ours.case.step), str(out), repr(t1 + 0.1)],
+            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True), out, timeout=7200)
+        if code != 0:
+            print(f"{engine}: failed: {log.strip().splitlines()[-1][:300]}")
+            continue
+        mask = (res["t"] >= t0 - 1e-9) & (res["t"] <= t1 + 1e-9)
+        az = res["y"][mask, 1]
+        peak, rms = np.max(np.abs(az)), np.sqrt(np.mean(az ** 2))
+        peak_ref, rms_ref = np.max(np.abs(reference)), np.sqrt(np.mean(reference ** 2))
+        print(f"{engine}: peak {peak:.4g} m/s2 ({peak / peak_ref - 1:+.1%}), RMS {rms:.4g} m/s2 "
+              f"({rms / rms_ref - 1:+.1%})", flush=True)
+
+
 if __name__ == "__main__":
     if sys.argv[1] == "compare":
         compare(float(sys.argv[2]), *sys.argv[3:])
+    elif sys.argv[1] == "archive":
+        compare_archive(sys.argv[2])
     else:
-        engine, path, set_name, step, out = sys.argv[2:]
+        engine, path, set_name, step, out = sys.argv[2:7]
+        if len(sys.argv) > 7:  # the stop time [s], for a run longer than the tests'
+            STOP = float(sys.argv[7])
         t, y = globals()[f"run_{engine}"](Path(path), set_name, float(step))
         np.savez(out, t=t, y=y)
         print(json.dumps({"engine": engine, "rows": len(t)}), flush=True)
