@@ -206,7 +206,7 @@ def test_wheel_copes_with_a_first_step_that_no_exchange_prepared():
         inst.set(zeros)
         inst.step(0.0, 0.005)
         assert inst.get(names) == initial
-        assert any("first step: the inputs put the wheel outside the model" in m
+        assert any("first step with every input 0.0, the wheel outside the model" in m
                    for m in inst.messages), inst.messages
         inst.set({"wheel.z": 0.14})
         inst.step(0.005, 0.005)

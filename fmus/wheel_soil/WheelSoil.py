@@ -185,15 +185,15 @@ class WheelSoil(LunarSlave):
         try:
             self._update()
         except SinkageOutOfRange as exc:
-            if self._stepped:
+            if self._stepped or any(self._values[n] != 0.0 for n in self._inputs):
                 raise DiscardStep(str(exc)) from None
-            # The first step, with inputs no exchange has set: a host that passes no
-            # values before the first step (fmpy.ssp.simulate_ssp starts every connector
-            # at 0.0, the wheel centre at the ground) gets the outputs of the initial
-            # state, which origin.* names, so the load it passes on is still true.
-            self.warn(f"first step: the inputs put the wheel outside the model ({exc}), as "
-                      "from a host that passed no values before the first step; the "
-                      "outputs stay those of the initial state (origin.* = "
+            # The first step, every input 0.0: the inputs of a host that passes no values
+            # before the first step (fmpy.ssp.simulate_ssp starts every connector at 0.0,
+            # the wheel centre at the ground). It gets the outputs of the initial state,
+            # which origin.* names, so the load it passes on is still true.
+            self.warn(f"first step with every input 0.0, the wheel outside the model ({exc}): "
+                      "a host that passed no values before the first step; the outputs "
+                      "stay those of the initial state (origin.* = "
                       f"{[self[n] for n in self._origin_names]}), the next step evaluates "
                       "the inputs it gets")
         self._stepped = True
