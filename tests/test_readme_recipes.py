@@ -49,7 +49,7 @@ def test_ecos_and_libcosim_recipes(tmp_path):
     z = data[:, header.index("rover::chassis.z[REAL]")]
     assert len(z) >= 400 and np.all(z != 0.0)
 
-    libcosim = shortened(recipe("libcosim"), "range(108_000)", "range(500)")
+    libcosim = shortened(recipe("libcosim"), "range(43_200)", "range(200)")
     proc = bash(libcosim, tmp_path)
     assert proc.returncode == 0, proc.stderr[-3000:]
     value = float(re.search(r"chassis\.az at the end: (\S+) m/s2", proc.stdout).group(1))

@@ -23,9 +23,16 @@ import traceback
 from abc import abstractmethod
 from operator import itemgetter
 
-from pythonfmu import Fmi2Slave
+from pythonfmu import DefaultExperiment, Fmi2Slave
 from pythonfmu.enums import Fmi2Causality, Fmi2Status, Fmi2Variability
 from pythonfmu.variables import Integer, Real
+
+
+#: The DefaultExperiment of every FMU: the system's default case (rough mare at 200 m/h,
+#: 2 m of run-in and the 10 m section: 216 s) at the communication step the SSP
+#: archive declares (cosim/ssp.py, docs/interoperability.md).
+SYSTEM_STOP_TIME = 216.0
+SYSTEM_STEP = 0.005
 
 
 class FmuError(Exception):
@@ -96,6 +103,9 @@ class LunarSlave(Fmi2Slave):
 
     #: Set to True in a subclass that implements get_state/set_state.
     can_handle_state = False
+    #: Written to the model description by pythonfmu (a class attribute is what it reads).
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=SYSTEM_STOP_TIME,
+                                           step_size=SYSTEM_STEP)
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -107,9 +117,13 @@ class LunarSlave(Fmi2Slave):
         self._int_refs = set()
         self._inputs = []
         self._parameters = []
+        self._fixed_refs = set()  # value references of the fixed parameters
+        self._feedthrough = False  # some output depends directly on an input
         self._failure = None
         self._initializing = False
+        self._initialized = False  # exitInitializationMode has run
         self._stale = False
+        self._built_from = None  # the parameter values the model was built from
         self._bounded_inputs = None  # (input, min, max) of the bounded ones, at the first check
         self._warned = set()
         # pythonfmu's binary passes a logger handle; in-process users do not.
@@ -141,6 +155,8 @@ class LunarSlave(Fmi2Slave):
                   kind=float, tunable=False):
         """Register a parameter (fixed unless ``tunable``)."""
         variability = Fmi2Variability.tunable if tunable else Fmi2Variability.fixed
+        if not tunable:
+            self._fixed_refs.add(len(self._names_by_ref))
         self._register(name, start, kind, Fmi2Causality.parameter, variability, unit,
                        description, min, max)
         self._parameters.append(name)
@@ -151,10 +167,24 @@ class LunarSlave(Fmi2Slave):
                        Fmi2Variability.continuous, unit, description, min, max)
         self._inputs.append(name)
 
-    def output(self, name, unit="", description="", min=None, max=None, start=0.0):
-        """Register a continuous Real output."""
+    def output(self, name, unit="", description="", min=None, max=None, start=0.0,
+               depends=()):
+        """Register a continuous Real output.
+
+        ``depends`` names the inputs the output depends on directly: the model
+        description lists them as its dependencies (ModelStructure), and after one of
+        them is set the output follows it at the next get (:meth:`feedthrough`), without
+        a step. An output that depends on no input (a state, a value of the last step)
+        changes only in doStep.
+        """
+        unknown = [n for n in depends if n not in self._inputs]
+        if unknown:
+            raise ValueError(f"output {name!r} depends on {unknown}, which are not inputs "
+                             "registered before it")
         self._register(name, start, float, Fmi2Causality.output,
                        Fmi2Variability.continuous, unit, description, min, max)
+        self.meta[name]["depends"] = tuple(depends)
+        self._feedthrough = self._feedthrough or bool(depends)
 
     # -- fast value access for the FMI layer (pythonfmu calls these) -----------------
     def _names(self, refs, allowed, kind):
@@ -174,28 +204,44 @@ class LunarSlave(Fmi2Slave):
         return None
 
     def get_real(self, vrs):
-        if self._initializing:
-            self._refresh_initial_outputs()
+        if self._stale:
+            self._refresh_outputs()
         entry = self._names(vrs, self._real_refs, "Real")
         return [0.0] * len(vrs) if entry is None else entry[1](self._values)
 
     def get_integer(self, vrs):
-        if self._initializing:
-            self._refresh_initial_outputs()
+        if self._stale:
+            self._refresh_outputs()
         entry = self._names(vrs, self._int_refs, "Integer")
         return [0] * len(vrs) if entry is None else entry[1](self._values)
 
     def set_real(self, vrs, new):
         entry = self._names(vrs, self._real_refs, "Real")
-        if entry is not None:
+        if entry is not None and self._settable(vrs, entry[0]):
             self._values.update(zip(entry[0], new))
             self._stale = True
 
     def set_integer(self, vrs, new):
         entry = self._names(vrs, self._int_refs, "Integer")
-        if entry is not None:
+        if entry is not None and self._settable(vrs, entry[0]):
             self._values.update(zip(entry[0], new))
             self._stale = True
+
+    def _settable(self, vrs, names):
+        """False, with an error logged, when the call sets a fixed parameter after
+        initialization (FMI 2.0: fixed parameters may be set only before
+        exitInitializationMode); the call then sets nothing."""
+        if not self._initialized or self._fixed_refs.isdisjoint(vrs):
+            return True
+        fixed = [n for r, n in zip(vrs, names) if r in self._fixed_refs]
+        message = (f"fixed parameter{'s' if len(fixed) > 1 else ''} "
+                   f"{', '.join(repr(n) for n in fixed)} cannot be set after initialization "
+                   "(the model was built from the values at exitInitializationMode; set it "
+                   "before, or instantiate anew); nothing was set")
+        if self.in_fmi:
+            self.log(message, Fmi2Status.error)
+            return False
+        raise FmuError(message)
 
     def __getitem__(self, name):
         return self._values[name]
@@ -284,22 +330,39 @@ class LunarSlave(Fmi2Slave):
 
     def _initialize(self):
         self.check_parameters()
+        self._built_from = None
         self.setup()
+        self._built_from = self._parameter_values()
 
-    def _refresh_initial_outputs(self):
-        """In initialization mode, outputs follow the parameters and inputs set so far
-        (the model description lists them as initial unknowns): rerun the setup when
-        something was set since the last get. A failure here is not reported; it is
-        reported by exitInitializationMode, which runs the same checks."""
-        if self._initializing and self._stale and self._failure is None:
+    def _refresh_outputs(self):
+        """Bring the outputs up to date with what was set since the last get or step.
+
+        In initialization mode, outputs follow the parameters and inputs set so far
+        (the model description lists them as initial unknowns): the setup is rerun. A
+        failure there is not reported; it is reported by exitInitializationMode, which
+        runs the same checks. After it, the outputs that depend directly on inputs are
+        recomputed (:meth:`feedthrough`); inputs the model cannot evaluate are an error
+        of this get."""
+        if self._failure is not None:
+            return
+        if self._initializing:
             self._stale = False
             try:
                 self._initialize()
             except Exception:  # reported at exitInitializationMode
                 pass
+        elif self._initialized and self._feedthrough:
+            self._stale = False
+            self._guard(self._feed)
+
+    def _feed(self):
+        self.check_inputs()
+        self.feedthrough()
 
     def exit_initialization_mode(self):
         self._initializing = False
+        self._initialized = True
+        self._stale = False
         self._guard(self._initialize)
 
     def do_step(self, current_time, step_size):
@@ -310,28 +373,69 @@ class LunarSlave(Fmi2Slave):
             raise ValueError(f"communication step size {step_size} s is out of range: "
                              "must be a finite number > 0")
         self.check_inputs()
+        self._stale = False  # the step computes the outputs from the inputs set
         self.step(current_time, step_size)
 
     def setup(self):
-        """Build the model from the parameters; compute the initial outputs."""
+        """Build the model from the parameters (:meth:`build`); compute the initial
+        outputs."""
+        self.build()
+
+    def feedthrough(self):
+        """Recompute the outputs registered with ``depends`` from the inputs as they
+        are now (their values at the current communication point); the FMUs that have
+        such outputs implement it."""
+        raise NotImplementedError(f"{type(self).__name__} declares outputs that depend on "
+                                  "inputs but no feedthrough")
 
     @abstractmethod
     def step(self, t, h):
         """Advance the model from t to t + h [s]."""
 
     # -- FMU state (used only where can_handle_state is True) -------------------
+    def build(self):
+        """Build the model from the parameters (without computing outputs); what a
+        state restored into another instance needs (:meth:`_set_fmu_state`)."""
+
     def get_state(self):
-        """Hidden model state as a JSON-serializable dict (for getFMUstate)."""
+        """Hidden model state as a JSON-serializable dict (for getFMUstate); the
+        model built from the parameters is not part of it (:meth:`build`)."""
         return {}
 
     def set_state(self, state):
         """Restore the hidden model state saved by :meth:`get_state`."""
 
+    def _parameter_values(self):
+        return [self._values[n] for n in self._parameters]
+
     def _get_fmu_state(self):
-        return {"values": dict(self._values), "failure": self._failure,
-                "model": self.get_state()}
+        """The FMU state: every variable, the FMI-layer flags, the parameter values the
+        model was built from and the model's hidden state (None before the model is
+        built). pythonfmu serializes it as JSON (Python's float repr: exact)."""
+        state = {"values": dict(self._values), "failure": self._failure,
+                 "flags": [self._initializing, self._initialized, self._stale],
+                 "built_from": self._built_from, "model": None}
+        if self._built_from is not None:
+            try:
+                state["model"] = self.get_state()
+            except ValueError as exc:
+                self._fail(str(exc))
+        return state
 
     def _set_fmu_state(self, state):
+        self._failure = None  # restoring a state is how a host recovers from an error
+        self._guard(self._restore, state)
+
+    def _restore(self, state):
+        """Restore a state of :meth:`_get_fmu_state`, also one saved by another
+        instance: the model is rebuilt when it was built from other parameters."""
         self._values.update(state["values"])
+        self._initializing, self._initialized, self._stale = state["flags"]
+        built_from = state["built_from"]
+        if built_from is not None:
+            if self._built_from != built_from:
+                self._built_from = None
+                self.build()
+                self._built_from = self._parameter_values()
+            self.set_state(state["model"])
         self._failure = state["failure"]
-        self.set_state(state["model"])

@@ -13,7 +13,8 @@ from rover_planar.linkage import Linkage
 from rover_planar.multibody import BlowUp, Drive, MassModel, PlanarRover, SpeedControl
 
 #: The wheel-load inputs of one wheel, in the order of PlanarRover.advance's loads:
-#: (name, unit, description).
+#: (name, unit, description); the load, its Jacobian and the wheel state they were
+#: evaluated at.
 LOAD_INPUTS = (
     ("Fx", "N", "soil force x on wheel {i}"),
     ("Fz", "N", "soil force z on wheel {i}"),
@@ -30,7 +31,15 @@ LOAD_INPUTS = (
     ("dMy_dvx", "N.s", "dMy/dvx of the soil moment on wheel {i}"),
     ("dMy_dvz", "N.s", "dMy/dvz of the soil moment on wheel {i}"),
     ("dMy_domega", "N.m.s/rad", "dMy/domega of the soil moment on wheel {i}"),
+    # the expansion point: connect from the WheelSoil outputs origin.* (docs/architecture.md)
+    ("z0", "m", "centre height of wheel {i} the load and its Jacobian were evaluated at"),
+    ("vx0", "m/s", "centre velocity x of wheel {i} the load was evaluated at"),
+    ("vz0", "m/s", "centre velocity z of wheel {i} the load was evaluated at"),
+    ("omega0", "rad/s", "spin rate of wheel {i} the load was evaluated at"),
 )
+#: Start values of the load inputs that do not start at 0: the expansion point's height
+#: is the wheels' start height with the default initial.z.
+LOAD_STARTS = {"z0": 0.15}
 
 #: Default speed command: 200 m/h (the paper's straight-driving speed) [m/s].
 SPEED_200_M_PER_H = 200.0 / 3600.0
@@ -43,7 +52,7 @@ WHEEL_OUTPUTS = (("x", "m", "wheel centre x"), ("z", "m", "wheel centre z"),
 
 # (name, default, unit, description, min, max); readme.md documents each one.
 GEOMETRY = (
-    ("wheel.radius", 0.15, "m", "wheel radius (300 mm wheel)", 0.05, 1.0),
+    ("wheels.radius", 0.15, "m", "wheel radius (300 mm wheel)", 0.05, 1.0),
     ("rocker.front", 0.50, "m", "horizontal distance rocker pivot -> front axle", 0.01, 3.0),
     ("rocker.rear", 0.25, "m", "horizontal distance rocker pivot -> bogie pivot", 0.01, 3.0),
     ("rocker.pivot_height", 0.25, "m", "rocker pivot height above the axle line", 0.01, 3.0),
@@ -53,8 +62,8 @@ GEOMETRY = (
 )
 MASSES = (
     ("side.mass", 60.0, "kg", "mass carried by this side: half of the 120 kg rover", 1.0, 1e4),
-    ("wheel.mass", 2.0, "kg", "mass of one wheel with its drive at the axle", 0.01, 100.0),
-    ("wheel.inertia", 0.02, "kg.m2", "spin inertia of one wheel", 1e-5, 10.0),
+    ("wheels.mass", 2.0, "kg", "mass of one wheel with its drive at the axle", 0.01, 100.0),
+    ("wheels.inertia", 0.02, "kg.m2", "spin inertia of one wheel", 1e-5, 10.0),
     ("rocker.mass", 3.0, "kg", "rocker mass (two uniform bars)", 0.01, 100.0),
     ("bogie.mass", 2.0, "kg", "bogie mass (two uniform bars)", 0.01, 100.0),
     ("chassis.length", 1.0, "m", "chassis box length (pitch inertia)", 0.01, 10.0),
@@ -63,9 +72,9 @@ MASSES = (
     ("chassis.cg_height", 0.10, "m", "chassis centre of mass above the rocker pivot", -2.0, 3.0),
 )
 CONTROL = (
-    ("motor.kp", 50.0, "N.m.s/rad", "speed controller proportional gain", 0.0, 1e5),
-    ("motor.ki", 250.0, "N.m/rad", "speed controller integral gain", 0.0, 1e6),
-    ("motor.torque_max", 10.0, "N.m", "drive torque limit of each motor", 1e-3, 1e4),
+    ("motors.kp", 50.0, "N.m.s/rad", "speed controller proportional gain", 0.0, 1e5),
+    ("motors.ki", 250.0, "N.m/rad", "speed controller integral gain", 0.0, 1e6),
+    ("motors.torque_max", 10.0, "N.m", "drive torque limit of each motor", 1e-3, 1e4),
     ("speed_control.kp", 0.2, "1",
      "vehicle speed loop proportional gain (rim speed per speed error)", 0.0, 100.0),
     ("speed_control.ki", 0.5, "1/s", "vehicle speed loop integral gain", 0.0, 1000.0),
@@ -100,7 +109,8 @@ class RoverPlanar(LunarSlave):
                    description="commanded forward speed (default 200 m/h)")
         for i in WHEEL_IDS:
             for key, unit, text in LOAD_INPUTS:
-                self.input(f"wheel[{i}].{key}", 0.0, unit=unit, description=text.format(i=i))
+                self.input(f"wheel[{i}].{key}", LOAD_STARTS.get(key, 0.0), unit=unit,
+                           description=text.format(i=i))
         for i in WHEEL_IDS:
             self.output(f"query[{i}].x", unit="m",
                         description=f"terrain query abscissa of wheel {i}: its centre x")
@@ -134,10 +144,12 @@ class RoverPlanar(LunarSlave):
         self.rover = None
         self._blow_up = None
 
-    def setup(self):
+    can_handle_state = True
+
+    def build(self):
         linkage = Linkage(**self._fields(GEOMETRY))
         masses = MassModel(**self._fields(MASSES))
-        drive = Drive(self["motor.kp"], self["motor.ki"], self["motor.torque_max"])
+        drive = Drive(self["motors.kp"], self["motors.ki"], self["motors.torque_max"])
         speed_control = (SpeedControl(self["speed_control.kp"], self["speed_control.ki"],
                                       self["speed_control.slip_max"])
                          if self["speed_control.mode"] == 1 else None)
@@ -148,11 +160,23 @@ class RoverPlanar(LunarSlave):
                                  x_rear=self["initial.x"], z_axle=self["initial.z"],
                                  speed_control=speed_control)
         self._blow_up = None
+
+    def setup(self):
+        self.build()
         self._publish(0.0, 0.0, (0.0, 0.0, 0.0))
 
+    def get_state(self):
+        return {"rover": self.rover.get_state(), "blow_up": self._blow_up}
+
+    def set_state(self, state):
+        self.rover.set_state(state["rover"])
+        self._blow_up = state["blow_up"]
+
     def _fields(self, table):
-        """{field name: value} of a parameter table; `a.b_c` is field `a_b_c`."""
-        return {name.replace(".", "_"): self[name] for name, *_ in table}
+        """{field name: value} of a parameter table; `a.b_c` is field `a_b_c`, and the
+        parameters shared by the three wheels, `wheels.b`, are the fields `wheel_b`."""
+        return {name.replace("wheels.", "wheel_").replace(".", "_"): self[name]
+                for name, *_ in table}
 
     def step(self, t, h):
         if self._blow_up is not None:

@@ -10,7 +10,8 @@ from pythonfmu import Fmi2Slave  # noqa: F401  (pythonfmu looks for this import)
 
 from terrain_profile.fmi_support import LunarSlave
 from terrain_profile.profile import (DEFAULT_LENGTH, DEFAULT_RESOLUTION, DEFAULT_RUN_IN,
-                                     MAX_RUN_IN, MAX_SEED, SURFACES, build_profile)
+                                     MAX_LENGTH, MAX_RUN_IN, MAX_SEED, SURFACES,
+                                     build_profile)
 from terrain_profile.obstacles import MAX_HEIGHT, MAX_TOP_LENGTH
 
 WHEELS = (1, 2, 3)
@@ -21,7 +22,7 @@ QUERIES = tuple((i, f"x[{i}]", f"height[{i}]", f"slope[{i}]") for i in WHEELS)
 class TerrainProfile(LunarSlave):
     description = ("Lunar terrain profile (PSD roughness, the paper's obstacles, landing-area "
                    "cuts): ground height and slope at three query abscissae")
-    can_handle_state = True  # stateless apart from the profile built from the parameters
+    can_handle_state = True  # no state apart from the profile, rebuilt from the parameters
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -30,10 +31,11 @@ class TerrainProfile(LunarSlave):
                        description=f"surface code: {codes}")
         self.parameter("seed", 0, kind=int, min=0, max=MAX_SEED,
                        description="seed of the random phases (and of the generated landing area)")
-        self.parameter("length", DEFAULT_LENGTH, unit="m",
+        self.parameter("length", DEFAULT_LENGTH, unit="m", min=0.0, max=MAX_LENGTH,
                        description="length of the rough section, (0, 1e5] m; obstacle surfaces: "
                                    "section holding the obstacle, >= its base length")
-        self.parameter("resolution", DEFAULT_RESOLUTION, unit="m",
+        self.parameter("resolution", DEFAULT_RESOLUTION, unit="m", min=0.0,
+                       max=0.5 * MAX_LENGTH,
                        description="sample spacing of the profile, (0, length/2] m; adjusted to "
                                    "length/round(length/resolution)")
         self.parameter("run_in", DEFAULT_RUN_IN, unit="m", min=0.0, max=MAX_RUN_IN,
@@ -50,22 +52,29 @@ class TerrainProfile(LunarSlave):
         for i in WHEELS:
             self.input(f"x[{i}]", 0.0, unit="m", description=f"query abscissa of wheel {i}")
         for i in WHEELS:
-            self.output(f"height[{i}]", unit="m", description=f"ground height at x[{i}]")
+            self.output(f"height[{i}]", unit="m", description=f"ground height at x[{i}]",
+                        depends=(f"x[{i}]",))
         for i in WHEELS:
-            self.output(f"slope[{i}]", unit="rad",
+            self.output(f"slope[{i}]", unit="rad", depends=(f"x[{i}]",),
                         description=f"ground slope angle atan(dh/dx) at x[{i}]")
         self.output("rms", unit="m", description="RMS height of the synthesized rough section")
         self._profile = None
         self._outside_logged = set()
 
-    def setup(self):
+    def build(self):
         self._profile = build_profile(
             self["surface"], self["seed"], self["length"], self["resolution"], self["run_in"],
             self["obstacle.height"], self["obstacle.length"], self["obstacle.angle"])
+
+    def setup(self):
+        self.build()
         self["rms"] = self._profile.rms
         self._answer_queries()
 
     def step(self, t, h):
+        self._answer_queries()
+
+    def feedthrough(self):
         self._answer_queries()
 
     def _answer_queries(self):

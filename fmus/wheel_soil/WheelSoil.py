@@ -16,7 +16,7 @@ from wheel_soil.soils import SOIL_FIELDS, SOIL_SETS, SOIL_UNITS, Soil, soil_by_c
 
 #: Default geometry: the paper's wheel (section 3) with the values it leaves open.
 GEOMETRY = (
-    # field, start, unit, description
+    # field, start, unit, description (the bounds: GEOMETRY_BOUNDS)
     ("diameter", 0.30, "m", "diameter of the vane-tip circle (paper: 300 mm)"),
     ("width", 0.14, "m", "overall wheel width (paper: 140 mm); vane.width must not exceed it"),
     ("vane_width", 0.1225, "m", "effective vane width b0 of both rows together (paper: 122.5 mm)"),
@@ -28,6 +28,15 @@ GEOMETRY = (
      "value not in the paper)"),
     ("vane_thickness", 0.004, "m", "arc length of a vane tip on the tip circle (not in the paper)"),
 )
+
+#: (min, max) of the geometry parameters: the closure of their valid ranges
+#: (geometry.check_wheel, which rejects the open ends and the coupled limits).
+HALF_PI = 0.5 * math.pi
+GEOMETRY_BOUNDS = {"diameter": (0.0, None), "width": (0.0, None), "vane_width": (0.0, None),
+                   "vane_height": (0.0, None), "vane_count": (1, None), "vane_rows": (1, None),
+                   "vane_angle": (-HALF_PI, HALF_PI), "vane_thickness": (0.0, None)}
+#: Upper bounds of the soil parameters (all have the lower bound 0; soils.check_soil).
+SOIL_MAX = {"n": 3.0, "phi": HALF_PI, "delta": HALF_PI}
 
 SOIL_DESCRIPTIONS = {
     "n": "Bekker sinkage exponent, in (0, 3)",
@@ -56,6 +65,12 @@ INPUTS = (
 )
 #: The inputs that enter the forces, in the argument order of WheelSoilModel.evaluate.
 MODEL_INPUTS = tuple(name for name, *_ in INPUTS if name != "wheel.x")
+#: The expansion point of the load's linearization: the wheel state the outputs were
+#: evaluated at, given back with them so that the rover expands about it whatever the
+#: engine's order (docs/architecture.md); (output, input it echoes, unit, description).
+ORIGIN = tuple((f"origin.{key}", f"wheel.{key}", unit,
+                f"wheel.{key} the forces and their Jacobian were evaluated at")
+               for key, unit in (("z", "m"), ("vx", "m/s"), ("vz", "m/s"), ("omega", "rad/s")))
 
 #: Outputs and the ContactForces fields they come from (the same order).
 OUTPUTS = (
@@ -80,10 +95,10 @@ OUTPUTS = (
     ("slip", "slip", "1", "longitudinal slip s = 1 - v/(r omega) (braking: r omega/v - 1)"),
     ("normal_force", "normal_force", "N", "soil reaction along the ground normal"),
     ("thrust", "thrust", "N", "mobilised vane thrust along the ground tangent"),
-    ("thrust.passive", "thrust_passive", "N",
+    ("thrust_max.passive", "thrust_passive", "N",
      "horizontal passive earth pressure part of the maximum thrust"),
-    ("thrust.shear", "thrust_shear", "N", "side and bottom shear part of the maximum thrust"),
-    ("thrust.friction", "thrust_friction", "N", "bottom friction part of the maximum thrust"),
+    ("thrust_max.shear", "thrust_shear", "N", "side and bottom shear part of the maximum thrust"),
+    ("thrust_max.friction", "thrust_friction", "N", "bottom friction part of the maximum thrust"),
     ("resistance.compaction", "resistance_compaction", "N",
      "Bekker compaction resistance (positive against forward travel)"),
     ("resistance.bulldozing", "resistance_bulldozing", "N",
@@ -97,7 +112,7 @@ OUTPUTS = (
 class WheelSoil(LunarSlave):
     description = ("Wheel-soil force element of the semistep walking wheel: Coulomb vane "
                    "thrust, Bekker sinkage and resistances, Janosi slip (one wheel)")
-    can_handle_state = True  # stateless apart from the model built from the parameters
+    can_handle_state = True  # the model is rebuilt from the parameters
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -107,11 +122,12 @@ class WheelSoil(LunarSlave):
                                    "value other than its start value overrides the set")
         for field, start, unit, description in GEOMETRY:
             kind = int if isinstance(start, int) else float
+            lo, hi = GEOMETRY_BOUNDS[field]
             self.parameter(PARAMETER_NAMES[field], start, unit=unit, description=description,
-                           kind=kind, min=1 if kind is int else None)
+                           kind=kind, min=lo, max=hi)
         for field in SOIL_FIELDS:
             self.parameter(f"soil.{field}", getattr(DEFAULT_SOIL, field),
-                           unit=SOIL_UNITS[field], min=0.0,
+                           unit=SOIL_UNITS[field], min=0.0, max=SOIL_MAX.get(field),
                            description=f"{SOIL_DESCRIPTIONS[field]} (start: lrv_medium)")
         self.parameter("contact.damping", 5.0, unit="s/m", min=0.0,
                        description="Hunt-Crossley coefficient: normal force = Bekker force "
@@ -120,16 +136,20 @@ class WheelSoil(LunarSlave):
                        description="1: Bekker bulldozing resistance included; 0 (default): "
                                    "left out, as Apostolopoulos (2001) does for "
                                    "sinkage/diameter < 0.06 (readme: 'Bulldozing')")
-        self.parameter("slip.v_min", 0.01, unit="m/s",
+        self.parameter("slip_v_min", 0.01, unit="m/s", min=0.0,
                        description="speed below which slip and rolling resistance are "
                                    "regularised (> 0)")
         for name, start, unit, description in INPUTS:
             self.input(name, start, unit=unit, description=description)
         for name, _, unit, description in OUTPUTS:
-            self.output(name, unit=unit, description=description)
+            self.output(name, unit=unit, description=description, depends=MODEL_INPUTS)
+        for name, source, unit, description in ORIGIN:
+            self.output(name, unit=unit, description=description, depends=(source,))
         #: The WheelSoilModel built from the parameters (in exitInitializationMode).
         self.contact_model = None
+        self._stepped = False  # a step has been taken since the initialization
         self._output_names = tuple(name for name, *_ in OUTPUTS)
+        self._origin_names = tuple(name for name, *_ in ORIGIN)
 
     def soil(self):
         """The soil of the parameters: the selected set, with every soil.* parameter that
@@ -148,10 +168,14 @@ class WheelSoil(LunarSlave):
             values[field] = value if value != getattr(DEFAULT_SOIL, field) else getattr(base, field)
         return name, Soil(**values)
 
-    def setup(self):
+    def build(self):
         wheel = VaneWheel(**{field: self[name] for field, name in PARAMETER_NAMES.items()})
         self.contact_model = WheelSoilModel(wheel, self.soil()[1], self["contact.damping"],
-                                            self["slip.v_min"], self["bulldozing.enabled"] == 1)
+                                            self["slip_v_min"], self["bulldozing.enabled"] == 1)
+
+    def setup(self):
+        self.build()
+        self._stepped = False
         try:
             self._update()
         except SinkageOutOfRange as exc:
@@ -161,7 +185,30 @@ class WheelSoil(LunarSlave):
         try:
             self._update()
         except SinkageOutOfRange as exc:
-            raise DiscardStep(str(exc)) from None
+            if self._stepped or any(self._values[n] != 0.0 for n in self._inputs):
+                raise DiscardStep(str(exc)) from None
+            # The first step, every input 0.0: the inputs of a host that passes no values
+            # before the first step (fmpy.ssp.simulate_ssp starts every connector at 0.0,
+            # the wheel centre at the ground). It gets the outputs of the initial state,
+            # which origin.* names, so the load it passes on is still true.
+            self.warn(f"first step with every input 0.0, the wheel outside the model ({exc}): "
+                      "a host that passed no values before the first step; the outputs "
+                      "stay those of the initial state (origin.* = "
+                      f"{[self[n] for n in self._origin_names]}), the next step evaluates "
+                      "the inputs it gets")
+        self._stepped = True
+
+    def get_state(self):
+        return {"stepped": self._stepped}
+
+    def set_state(self, state):
+        self._stepped = state["stepped"]
+
+    def feedthrough(self):
+        try:
+            self._update()
+        except SinkageOutOfRange as exc:
+            raise ValueError(f"the inputs set are outside the model: {exc}") from None
 
     def _update(self):
         values = self._values
@@ -171,3 +218,4 @@ class WheelSoil(LunarSlave):
             raise ValueError(f"input 'ground.slope' = {slope:g} rad is out of range: "
                              "must be in (-pi/2, pi/2)")
         values.update(zip(self._output_names, self.contact_model.evaluate(*state)))
+        values.update(zip(self._origin_names, state[:4]))
