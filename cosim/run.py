@@ -15,6 +15,7 @@ if __package__ in (None, ""):  # run as a script: make the project importable
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from cosim import master, results, ssp  # noqa: E402
+from cosim.experiment_spec import RESERVED  # noqa: E402
 from cosim.fmi_host import exit_without_teardown  # noqa: E402
 
 DEFAULT_OUT = "results"
@@ -92,6 +93,10 @@ def case_from_args(args):
     settings = {}
     for text in args.settings:
         instance, variable, value = parse_setting(text)
+        field = RESERVED.get((instance, variable))
+        if field is not None:  # the run would be labelled with the option's value
+            raise ValueError(f"--set {text!r}: {instance}.{variable} is set by --{field}: "
+                             f"use --{field} instead")
         settings.setdefault(instance, {})[variable] = value
     return master.Case(surface=args.surface, speed=args.speed, length=args.length,
                        seed=args.seed, step=args.step, soil=args.soil, settings=settings)
