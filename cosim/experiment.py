@@ -25,7 +25,6 @@ Exit codes: 0 every run of the spec done; 1 some runs failed (recorded, with the
 error); 2 bad spec, command line, output folder or cluster; 130 interrupted (the runs
 recorded so far are kept; run the same command again to resume).
 """
-import argparse
 import fcntl
 import signal
 import sys
@@ -34,7 +33,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from cosim import experiment_report
+from cosim import cli, experiment_report
 from cosim.experiment_exec import (CaseRunner, DaskPool, LocalPool, ModelChanged, PoolError,
                                    dispatch, remove_partials)
 from cosim.experiment_index import Index, RunIndexError
@@ -200,7 +199,7 @@ class ProgressBar:
 
 
 def build_parser():
-    parser = argparse.ArgumentParser(
+    parser = cli.ArgumentParser(
         prog="python -m cosim.experiment",
         description="Sweeps and Monte Carlo studies of the lunar rover co-simulation.")
     sub = parser.add_subparsers(dest="command", required=True)

@@ -42,13 +42,13 @@ except ModuleNotFoundError:  # Python 3.10: the same parser from PyPI (see pypro
     import tomli as tomllib
 
 from cosim import master
+from cosim.cli import MAX_SEED
 
 CASE_FIELDS = ("surface", "speed", "length", "seed", "step", "soil")
 GROUP_INSTANCES = tuple(master.INSTANCES) + ("wheels",)
 WHEEL_INSTANCES = tuple(f"wheel{i}" for i in master.WHEELS)
 BACKENDS = ("fmi", "direct")
 DEFAULT_MAX_RUNS = 10_000
-MAX_SEED = 2**31 - 1  # the FMI Integer range
 TABLES = ("experiment", "fixed", "factors")
 EXPERIMENT_KEYS = ("name", "description", "backend", "max_runs")
 #: FMU variables that a Case field sets; the spec must use the field.

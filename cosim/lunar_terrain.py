@@ -16,7 +16,6 @@ Builds the paper's landing-area terrain (fBm base, craters, boulders;
 
 Exit codes: 0 done; 2 bad command line or parameter (the message says which).
 """
-import argparse
 import csv
 import json
 import sys
@@ -29,6 +28,7 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT / "fmus") not in sys.path:
     sys.path.insert(0, str(ROOT / "fmus"))
 
+from cosim import cli  # noqa: E402
 from terrain_profile import boulders, craters, mesh_export  # noqa: E402
 from terrain_profile.landing_area import LandingAreaConfig, generate  # noqa: E402
 
@@ -41,7 +41,7 @@ SUN_ELEVATION = 30.0
 
 def build_parser():
     defaults = LandingAreaConfig()
-    parser = argparse.ArgumentParser(
+    parser = cli.ArgumentParser(
         prog="python -m cosim.lunar_terrain",
         description="Generate a lunar landing-area terrain (fBm base, craters, boulders; "
                     "the paper's section 4) and write heightmap, ESRI grid, OBJ/STL mesh "
@@ -51,7 +51,8 @@ def build_parser():
     parser.add_argument("--size-y", type=float, default=None,
                         help="extent along y [m] (default: --size)")
     parser.add_argument("--resolution", type=float, default=0.05, help="grid spacing [m]")
-    parser.add_argument("--seed", type=int, default=1, help="random seed (>= 0)")
+    parser.add_argument("--seed", type=cli.seed, default=1,
+                        help=f"random seed, 0 to {cli.MAX_SEED} (default 1)")
     parser.add_argument("--out", type=Path, required=True, help="output folder")
     parser.add_argument("--hurst", type=float, default=defaults.hurst,
                         help="Hurst exponent of the fBm base, 0 < H < 1")

@@ -7,7 +7,6 @@ centroid vertical acceleration and dominant frequency beside the paper's reporte
 (about 0.5 g, 1.5 g and 1.8 g peak at 200 m/h on smooth mare, rough mare and rough
 upland; a dominant frequency of about 0.5 Hz). Nothing is tuned to those values.
 """
-import argparse
 import json
 import sys
 import time
@@ -16,7 +15,7 @@ from pathlib import Path
 if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from cosim import master  # noqa: E402
+from cosim import cli, master  # noqa: E402
 from cosim.experiment_report import paper_value  # noqa: E402
 from cosim.fmi_host import exit_without_teardown  # noqa: E402
 from cosim.run import save  # noqa: E402
@@ -79,12 +78,13 @@ def table(rows):
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(prog="python -m cosim.paper_cases",
+    parser = cli.ArgumentParser(prog="python -m cosim.paper_cases",
                                      description=__doc__.split("\n")[0])
     parser.add_argument("--out", default="results/paper_cases", help="output folder")
     parser.add_argument("--length", type=float, default=None,
                         help="rough-section length in m (default: the FMU's, 10 m)")
-    parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--seed", type=cli.seed, default=1,
+                        help=f"terrain seed, 0 to {cli.MAX_SEED} (default 1)")
     parser.add_argument("--step", type=float, default=None, help="communication step in s")
     args = parser.parse_args(argv)
     out = Path(args.out)

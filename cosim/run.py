@@ -7,14 +7,13 @@ timeseries.csv, summary.json and the PNG plots acceleration, spectrum, profile, 
 Exit codes: 0 done; 1 an FMU failed during the run (results up to then are saved);
 2 bad command line or output folder.
 """
-import argparse
 import sys
 from pathlib import Path
 
 if __package__ in (None, ""):  # run as a script: make the project importable
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from cosim import master, results, ssp  # noqa: E402
+from cosim import cli, master, results, ssp  # noqa: E402
 from cosim.experiment_spec import RESERVED  # noqa: E402
 from cosim.fmi_host import exit_without_teardown  # noqa: E402
 
@@ -36,7 +35,7 @@ def parse_setting(text):
 
 
 def build_parser():
-    parser = argparse.ArgumentParser(
+    parser = cli.ArgumentParser(
         prog="python cosim/run.py",
         description="Co-simulate the lunar rover with semistep walking wheels over a lunar "
                     "surface and write the centroid acceleration, its spectrum and plots.")
@@ -46,7 +45,8 @@ def build_parser():
                         help="commanded speed in m/h (default 200, as in the paper)")
     parser.add_argument("--length", type=float, default=10.0,
                         help="length of the rough section in m (default 10, as in the paper)")
-    parser.add_argument("--seed", type=int, default=1, help="terrain seed (default 1)")
+    parser.add_argument("--seed", type=cli.seed, default=1,
+                        help=f"terrain seed, 0 to {cli.MAX_SEED} (default 1)")
     steps = ", ".join(f"{v:g} s on {k}" for k, v in master.SURFACE_STEPS.items())
     parser.add_argument("--step", type=float, default=None,
                         help=f"communication step in s (default {master.DEFAULT_STEP:g} s; "

@@ -22,6 +22,7 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT / "fmus") not in sys.path:
     sys.path.insert(0, str(ROOT / "fmus"))
 
+from cosim import cli  # noqa: E402
 from terrain_profile import psd, synthesis  # noqa: E402
 from terrain_profile.profile import (DEFAULT_LENGTH, DEFAULT_RESOLUTION,  # noqa: E402
                                      DEFAULT_RUN_IN, SURFACES, build_profile)
@@ -144,12 +145,13 @@ def export(out, surface, seed=1, length=DEFAULT_LENGTH, resolution=DEFAULT_RESOL
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(prog="python -m cosim.terrain",
+    parser = cli.ArgumentParser(prog="python -m cosim.terrain",
                                      description=__doc__.split("\n\n")[0])
     parser.add_argument("--surface", type=_surface_code, required=True,
                         help="surface name or code: " + ", ".join(
                             f"{c} {n}" for c, n in SURFACES.items()))
-    parser.add_argument("--seed", type=int, default=1, help="seed of the random phases")
+    parser.add_argument("--seed", type=cli.seed, default=1,
+                        help=f"seed of the random phases, 0 to {cli.MAX_SEED} (default 1)")
     parser.add_argument("--length", type=float, default=DEFAULT_LENGTH, help="section length [m]")
     parser.add_argument("--resolution", type=float, default=DEFAULT_RESOLUTION,
                         help="sample spacing [m]")

@@ -18,7 +18,6 @@ on a named soil set (default lrv_medium) under the rover's load share
 
 Exit codes: 0 done; 2 bad command line (the message says which).
 """
-import argparse
 import sys
 from pathlib import Path
 
@@ -31,6 +30,7 @@ import matplotlib  # noqa: E402
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from cosim import cli  # noqa: E402
 from wheel_soil.bekker import normal_force  # noqa: E402
 from wheel_soil.geometry import VaneWheel  # noqa: E402
 from wheel_soil.performance import (rigid_wheel_performance, steady_model,  # noqa: E402
@@ -148,7 +148,7 @@ def comparison_table(wheel, soil, soil_name):
 
 
 def build_parser():
-    parser = argparse.ArgumentParser(prog="python -m cosim.wheel_soil_plots",
+    parser = cli.ArgumentParser(prog="python -m cosim.wheel_soil_plots",
                                      description=__doc__.split("\n")[0])
     parser.add_argument("--out", required=True, type=Path, help="output folder")
     parser.add_argument("--soil", default="lrv_medium", choices=list(SOIL_SETS),

@@ -1,0 +1,115 @@
+"""What the project's commands share on the command line: checked seeds and output
+folders, and Ctrl-C.
+
+Every check here raises ``argparse.ArgumentTypeError`` (as an argparse ``type``: the
+parser prints one line and exits 2) or ValueError (the command prints ``error: ...``
+and exits 2), before any work starts.
+"""
+import argparse
+import signal
+from contextlib import contextmanager
+from pathlib import Path
+
+#: The seed range: TerrainProfile's seed is an FMI Integer (32-bit signed), and the
+#: commands take only seeds it can hold, so a seed never wraps into another one.
+MAX_SEED = 2**31 - 1
+
+#: Exit status of a command stopped by Ctrl-C (128 + SIGINT, the shells' convention).
+EXIT_INTERRUPTED = 130
+
+
+class ArgumentParser(argparse.ArgumentParser):
+    """argparse's parser with one-line errors: ``error: <prog>: <message>`` on stderr and
+    exit status 2 (argparse prints its usage first)."""
+
+    def error(self, message):
+        self.exit(2, f"error: {self.prog}: {message} (see --help)\n")
+
+
+def seed(text):
+    """argparse type: an integer seed in [0, MAX_SEED]."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"seed {text!r} is not an integer") from None
+    if not 0 <= value <= MAX_SEED:
+        raise argparse.ArgumentTypeError(f"seed {value} is out of range: must be an integer "
+                                         f"in [0, {MAX_SEED}] (an FMI Integer)")
+    return value
+
+
+def folder(text):
+    """argparse type: an output folder path; refuses the empty string (which would be
+    the current folder)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("output folder '' is empty: give a folder, e.g. "
+                                         "--out results/run1")
+    return Path(text)
+
+
+def writable_folder(path):
+    """Create ``path`` (with its parents) and check that files can be written in it;
+    returns it. ValueError (one line, naming the folder and why) otherwise."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise ValueError(f"output folder {str(path)!r} is not a folder (a file of that name "
+                         "exists)")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        probe = path / ".write-test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as exc:
+        raise ValueError(f"output folder {str(path)!r} is not writable: "
+                         f"{exc.strerror or exc}") from None
+    return path
+
+
+class Interrupted(Exception):
+    """Ctrl-C (or SIGTERM) arrived; raised where the work can stop cleanly."""
+
+
+class InterruptFlag:
+    """Ctrl-C and SIGTERM as a flag, checked where the command can stop cleanly.
+
+    Inside ``deferred()``, the signal only sets the flag: the FMUs run Python code in
+    this interpreter, and a KeyboardInterrupt raised inside it would come out as a
+    failed FMU call (fmi2Fatal, "the Python model raised an exception"). ``check`` (for
+    instance as the master's progress callback) raises Interrupted once the flag is set.
+    Outside ``deferred()`` the signal raises Interrupted at once.
+    """
+
+    def __init__(self):
+        self.caught = False
+        self._defer = False
+
+    def _handler(self, signum, frame):
+        self.caught = True
+        if not self._defer:
+            raise Interrupted
+
+    @contextmanager
+    def installed(self):
+        """Handle SIGINT and SIGTERM with the flag while the block runs."""
+        previous = {s: signal.signal(s, self._handler) for s in (signal.SIGINT, signal.SIGTERM)}
+        try:
+            yield self
+        finally:
+            for s, handler in previous.items():
+                signal.signal(s, handler)
+
+    @contextmanager
+    def deferred(self):
+        """Only set the flag on a signal while the block runs (``check`` raises)."""
+        self._defer = True
+        try:
+            yield self
+        finally:
+            self._defer = False
+        self.check()
+
+    def check(self, *progress):
+        """Raise Interrupted if a signal arrived (takes and ignores the arguments of a
+        progress callback)."""
+        if self.caught:
+            raise Interrupted
