@@ -4,10 +4,15 @@ It resolves variable names to value references once, groups set/get calls by typ
 and keeps the instance's log messages (so a failing call can be reported with the
 FMU's own words). Used by the master and the tests.
 """
+import hashlib
 import os
+import shutil
 import sys
+import tempfile
+import time
 from ctypes import byref
 from functools import lru_cache
+from pathlib import Path
 
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
@@ -55,15 +60,52 @@ def _dispatch_log(env, name, status, category, message):
 _LOGGER = fmi2CallbackLoggerTYPE(_dispatch_log)
 
 
+#: Where FMUs are extracted: one folder per FMU file content (its SHA-256), shared by
+#: every process and kept between runs, so that loading an FMU leaves nothing in the
+#: temporary folder and extracts it once.
+UNPACK_DIR = Path(__file__).resolve().parent.parent / "build" / "unpacked"
+#: An extracted FMU not used for this long is removed when another is extracted [s].
+UNPACK_KEEP = 7 * 86400.0
+
+
 @lru_cache(maxsize=None)
 def unpacked(fmu_path):
-    """(model description, unzip directory) of an FMU, extracted once per process.
+    """(model description, unzip directory) of an FMU, extracted once per content.
 
-    The cache key is the path; callers pass the path of a built FMU, which
-    cosim.build replaces atomically when it rebuilds.
+    The directory is ``UNPACK_DIR/<SHA-256 of the file>``: extracted beside it under a
+    temporary name and renamed into place (a process that finds it there uses it), its
+    modification time marking the last use. The cache key is the path; callers pass the
+    path of a built FMU, which cosim.build replaces atomically when it rebuilds.
     """
     fmu_path = str(fmu_path)
-    return read_model_description(fmu_path), extract(fmu_path)
+    digest = hashlib.sha256(Path(fmu_path).read_bytes()).hexdigest()
+    folder = UNPACK_DIR / digest
+    if folder.is_dir():
+        os.utime(folder)
+    else:
+        UNPACK_DIR.mkdir(parents=True, exist_ok=True)
+        partial = Path(tempfile.mkdtemp(prefix=f".{digest[:16]}-", dir=UNPACK_DIR))
+        try:
+            extract(fmu_path, partial)
+            os.rename(partial, folder)
+        except OSError:
+            shutil.rmtree(partial, ignore_errors=True)
+            if not folder.is_dir():  # else another process extracted it first
+                raise
+        _remove_unused(folder)
+    return read_model_description(fmu_path), str(folder)
+
+
+def _remove_unused(current):
+    """Remove the extracted FMUs (and leftover partial extractions) of UNPACK_DIR not
+    used for UNPACK_KEEP seconds, except ``current``."""
+    limit = time.time() - UNPACK_KEEP
+    for path in UNPACK_DIR.iterdir():
+        try:
+            if path != current and path.stat().st_mtime < limit:
+                shutil.rmtree(path, ignore_errors=True)
+        except FileNotFoundError:  # removed by another process meanwhile
+            pass
 
 
 class FmuCallError(RuntimeError):
