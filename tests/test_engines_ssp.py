@@ -163,6 +163,44 @@ def run_fmpy_jacobi(path, set_name, step):
 
 
 # -- running them -----------------------------------------------------------------------
+def tbb_library_dir():
+    """Folder of ``libtbb.so.12`` as the ``tbb`` wheel installs it (the runtime of the
+    Ecos engine; a test dependency, so that no system package is needed), or None."""
+    from importlib import metadata
+    try:
+        files = metadata.files("tbb") or []
+    except metadata.PackageNotFoundError:
+        return None
+    found = [Path(f.locate()).resolve() for f in files if f.name == "libtbb.so.12"]
+    return found[0].parent if found else None
+
+
+def engine_env():
+    """The environment of an engine's process: the tbb wheel's library folder first on
+    LD_LIBRARY_PATH (ecospy's binaries link libtbb.so.12 and have no search path of
+    their own)."""
+    env = dict(os.environ)
+    folder = tbb_library_dir()
+    if folder is not None:
+        env["LD_LIBRARY_PATH"] = os.pathsep.join(
+            p for p in (str(folder), env.get("LD_LIBRARY_PATH")) if p)
+    return env
+
+
+def test_the_ecos_engine_finds_libtbb_of_the_tbb_wheel():
+    """On a machine without the system's libtbb12 the engine's binaries still load: the
+    dynamic loader resolves libtbb.so.12 to the wheel's copy."""
+    import ecospy
+    folder = tbb_library_dir()
+    assert folder is not None, "the tbb wheel is not installed (pip install -e '.[test]')"
+    binaries = Path(ecospy.__file__).parent / "binaries"
+    for binary in ("libecosc.so", "ecos"):
+        proc = subprocess.run(["ldd", str(binaries / binary)], env=engine_env(),
+                              capture_output=True, text=True, timeout=60)
+        line = next(x for x in proc.stdout.splitlines() if "libtbb.so.12" in x)
+        assert f"=> {folder}/libtbb.so.12 " in line, line
+
+
 @pytest.fixture(scope="module")
 def engine_ssp(tmp_path_factory):
     return ssp.write_ssp(tmp_path_factory.mktemp("engines") / "engines.ssp", engine_cases(),
@@ -171,7 +209,7 @@ def engine_ssp(tmp_path_factory):
 
 def start(engine, path, set_name, out, step=STEP):
     return subprocess.Popen([sys.executable, __file__, "run", engine, str(path), set_name,
-                             repr(step), str(out)],
+                             repr(step), str(out)], env=engine_env(),
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
 
 
@@ -280,7 +318,7 @@ def ecos_command(tmp_path):
 
 
 def run_ecos_cli(exe, ssp_path, cwd, preload):
-    env = dict(os.environ)
+    env = engine_env()
     if preload:
         env["LD_PRELOAD"] = str(preload)
     cmd = [str(exe), "simulate", "--path", str(ssp_path), "--stepSize", repr(STEP),
