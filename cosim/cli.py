@@ -6,6 +6,7 @@ parser prints one line and exits 2) or ValueError (the command prints ``error: .
 and exits 2), before any work starts.
 """
 import argparse
+import math
 import signal
 from contextlib import contextmanager
 from pathlib import Path
@@ -13,6 +14,9 @@ from pathlib import Path
 #: The seed range: TerrainProfile's seed is an FMI Integer (32-bit signed), and the
 #: commands take only seeds it can hold, so a seed never wraps into another one.
 MAX_SEED = 2**31 - 1
+
+#: Commanded speed bound [m/h]: RoverPlanar's speed_command is at most 1 m/s.
+MAX_SPEED = 3600.0
 
 #: Exit status of a command stopped by Ctrl-C (128 + SIGINT, the shells' convention).
 EXIT_INTERRUPTED = 130
@@ -38,6 +42,24 @@ def seed(text):
     return value
 
 
+def check_speed(value):
+    """ValueError unless ``value`` is a commanded speed in (0, MAX_SPEED] m/h."""
+    if not (math.isfinite(value) and 0 < value <= MAX_SPEED):
+        raise ValueError(f"speed {value:g} m/h is out of range: must be in "
+                         f"(0, {MAX_SPEED:g}] m/h (RoverPlanar's speed command is at most "
+                         "1 m/s)")
+    return value
+
+
+def speed(text):
+    """argparse type: a commanded speed [m/h] (check_speed)."""
+    try:
+        return check_speed(float(text))
+    except ValueError as exc:
+        message = str(exc) if "out of range" in str(exc) else f"speed {text!r} is not a number"
+        raise argparse.ArgumentTypeError(message) from None
+
+
 def folder(text):
     """argparse type: an output folder path; refuses the empty string (which would be
     the current folder)."""
@@ -52,8 +74,8 @@ def writable_folder(path):
     returns it. ValueError (one line, naming the folder and why) otherwise."""
     path = Path(path)
     if path.exists() and not path.is_dir():
-        raise ValueError(f"output folder {str(path)!r} is not a folder (a file of that name "
-                         "exists)")
+        raise ValueError(f"output folder {str(path)!r} is not writable: it is a file, not a "
+                         "folder")
     try:
         path.mkdir(parents=True, exist_ok=True)
         probe = path / ".write-test"

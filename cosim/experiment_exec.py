@@ -4,6 +4,7 @@ pools it runs on (local processes, or a Dask distributed cluster).
 Local processes (the default) are a ``concurrent.futures.ProcessPoolExecutor`` with the
 "spawn" start method (a fresh interpreter per worker: nothing of the parent's FMU or
 thread state is inherited). A worker that dies breaks that pool for every run in flight.
+The workers end with the sweep's process, also when it is killed (``_die_with_parent``).
 
 With a scheduler address the runs go to a ``dask.distributed`` cluster through
 ``Client.get_executor()``. There the scheduler reschedules a run whose worker died and
@@ -16,12 +17,14 @@ only the run that kills its worker is recorded as failed (see ``dispatch``).
 In both cases only the sweep's process writes the index; a worker writes the run's folder
 (under a temporary name, renamed into place when complete) and returns its outcome.
 """
+import ctypes
 import hashlib
 import multiprocessing
 import os
 import shutil
 import signal
 import socket
+import threading
 import time
 import traceback
 import uuid
@@ -46,7 +49,8 @@ class PoolError(RuntimeError):
 # -- the run function ------------------------------------------------------------------
 class CaseRunner:
     """Runs one case with ``cosim.master.simulate`` and writes its folder with
-    ``cosim.run.save`` (timeseries.csv, summary.json, the PNGs), as the command line does.
+    ``cosim.run.save`` (timeseries.csv, summary.json with what ran, the PNGs), as the
+    command line does; a run an FMU stops leaves its time series and a summary saying so.
 
     Parameters
     ----------
@@ -90,15 +94,15 @@ class CaseRunner:
 
     def __call__(self, parameters, folder):
         """Run one case into ``folder``; returns its summary figures."""
-        from cosim import master, results, run
+        from cosim import master, run
         case = master.Case(**parameters)
         backend = master.FmiBackend() if self.backend == "fmi" else master.DirectBackend()
         try:
             result = master.simulate(case, backend)
         except master.SimulationFailed as exc:
-            results.write_csv(exc.result, Path(folder) / "timeseries.csv")
+            run.save_failure(exc.result, Path(folder), run.run_record(case, self.backend), exc)
             raise
-        return run.save(result, Path(folder))
+        return run.save(result, Path(folder), run.run_record(case, self.backend))
 
 
 # -- worker side -----------------------------------------------------------------------
@@ -159,9 +163,37 @@ def _worker_check(runner, runs_dir):
     return {"version": runner.version(), "sees_output": Path(runs_dir).is_dir()}
 
 
-def _ignore_interrupts():
-    """Worker initializer: Ctrl-C is the sweep's to handle (it stops the workers)."""
+#: prctl(2) option: the signal the kernel sends this process when its parent dies.
+PR_SET_PDEATHSIG = 1
+#: How often a worker without prctl looks whether its parent is alive [s].
+PARENT_POLL = 1.0
+
+
+def _die_with_parent(parent):
+    """End this worker when the sweep's process ``parent`` (its pid) dies, even by
+    SIGKILL, which leaves the pool no chance to stop it: on Linux the kernel sends
+    SIGKILL (prctl PR_SET_PDEATHSIG; it fires when the thread that started the worker
+    ends, and LocalPool starts its workers from the sweep's main thread, in submit);
+    elsewhere a daemon thread polls the parent pid."""
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        if libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0) != 0:
+            raise OSError(ctypes.get_errno(), "prctl")
+    except (OSError, AttributeError):  # not Linux
+        def watch():
+            while os.getppid() == parent:
+                time.sleep(PARENT_POLL)
+            os._exit(1)
+        threading.Thread(target=watch, name="parent-watch", daemon=True).start()
+    if os.getppid() != parent:  # died before the above took effect
+        os._exit(1)
+
+
+def _worker_init(parent):
+    """Worker initializer: Ctrl-C is the sweep's to handle (it stops the workers); the
+    worker ends with the sweep's process (_die_with_parent)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _die_with_parent(parent)
 
 
 # -- pools -----------------------------------------------------------------------------
@@ -184,7 +216,7 @@ class LocalPool:
 
     def _new(self):
         return ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("spawn"),
-                                   initializer=_ignore_interrupts)
+                                   initializer=_worker_init, initargs=(os.getpid(),))
 
     def describe(self):
         return f"{self.workers} local worker process{'es' if self.workers > 1 else ''}"

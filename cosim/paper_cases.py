@@ -7,7 +7,6 @@ centroid vertical acceleration and dominant frequency beside the paper's reporte
 (about 0.5 g, 1.5 g and 1.8 g peak at 200 m/h on smooth mare, rough mare and rough
 upland; a dominant frequency of about 0.5 Hz). Nothing is tuned to those values.
 """
-import json
 import sys
 import time
 from pathlib import Path
@@ -15,10 +14,10 @@ from pathlib import Path
 if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from cosim import cli, master  # noqa: E402
+from cosim import cli, master, results  # noqa: E402
 from cosim.experiment_report import paper_value  # noqa: E402
 from cosim.fmi_host import exit_without_teardown  # noqa: E402
-from cosim.run import save  # noqa: E402
+from cosim.run import prepare, run_record, save  # noqa: E402
 
 #: (surface, speed [m/h]) of the paper's cases, in its order.
 CASES = (("flat", 200.0), ("obstacle_two_side", 200.0), ("obstacle_one_side", 200.0),
@@ -27,28 +26,53 @@ CASES = (("flat", 200.0), ("obstacle_two_side", 200.0), ("obstacle_one_side", 20
 
 
 
-def run_cases(out, length=None, seed=1, step=None, cases=CASES, echo=print):
-    """Run ``cases``; returns a list of (surface, speed, summary or error text)."""
-    rows = []
+def paper_cases(length=None, seed=1, step=None, cases=CASES):
+    """The master.Case of each (surface, speed) of ``cases``, checked (ValueError naming
+    the bad value) before any is run."""
+    out = []
     for surface, speed in cases:
         case = master.Case(surface=surface, speed=speed, seed=seed)
         if length is not None:
             case.length = length
         if step is not None:
             case.step = step
-        folder = Path(out) / f"{surface}_{speed:g}"
-        folder.mkdir(parents=True, exist_ok=True)
+        case.parameters(master.soil_codes())
+        out.append(case)
+    return out
+
+
+def run_cases(out, cases, echo=print, flag=None):
+    """Run ``cases`` (master.Case), each into ``out/<surface>_<speed>`` (written whole,
+    cosim.results.staged); returns a list of (surface, speed, summary or error text).
+
+    ``flag`` (cli.InterruptFlag): checked at every step; cli.Interrupted ends the loop
+    and the rows of the cases run so far are returned with it (``exc.rows``).
+    """
+    rows = []
+    for case in cases:
+        folder = Path(out) / f"{case.surface}_{case.speed:g}"
         start = time.perf_counter()
         try:
-            figures = save(master.simulate(case), folder)
+            results.check_run_folder(folder)
+            with results.staged(folder) as staging:
+                if flag is None:
+                    result = master.simulate(case)
+                else:
+                    with flag.deferred():
+                        result = master.simulate(case, progress=flag.check)
+                record = run_record(case, "fmi")
+                figures = save(result, staging, record)
+                figures["wall_time_s"] = time.perf_counter() - start
+                results.write_summary(figures, staging / "summary.json")
         except master.SimulationFailed as exc:
-            rows.append((surface, speed, str(exc)))
-            echo(f"{surface} at {speed:g} m/h: FAILED: {exc}")
+            rows.append((case.surface, case.speed, str(exc)))
+            echo(f"{case.surface} at {case.speed:g} m/h: FAILED: {exc}")
             continue
-        figures["wall_time_s"] = time.perf_counter() - start
-        (folder / "summary.json").write_text(json.dumps(figures, indent=2) + "\n")
-        rows.append((surface, speed, figures))
-        echo(f"{surface} at {speed:g} m/h: peak {figures['peak_az_g']:.3g} g, "
+        except cli.Interrupted as exc:
+            exc.rows = rows
+            raise
+        rows.append((case.surface, case.speed, figures))
+        echo(f"{case.surface} at {case.speed:g} m/h: peak {figures['peak_az_g']:.3g} g, "
              f"RMS {figures['rms_az_g']:.3g} g, {figures['dominant_frequency_hz']:.3g} Hz "
              f"({figures['wall_time_s']:.1f} s)")
     return rows
@@ -79,23 +103,46 @@ def table(rows):
 
 def main(argv=None):
     parser = cli.ArgumentParser(prog="python -m cosim.paper_cases",
-                                     description=__doc__.split("\n")[0])
-    parser.add_argument("--out", default="results/paper_cases", help="output folder")
+                                description=__doc__.split("\n")[0])
+    parser.add_argument("--out", type=cli.folder, default=Path("results/paper_cases"),
+                        help="output folder (default results/paper_cases)")
     parser.add_argument("--length", type=float, default=None,
                         help="rough-section length in m (default: the FMU's, 10 m)")
     parser.add_argument("--seed", type=cli.seed, default=1,
                         help=f"terrain seed, 0 to {cli.MAX_SEED} (default 1)")
     parser.add_argument("--step", type=float, default=None, help="communication step in s")
     args = parser.parse_args(argv)
-    out = Path(args.out)
+    out = args.out
     try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        print(f"error: output folder {str(out)!r} is not writable: {exc.strerror}", file=sys.stderr)
+        cases = paper_cases(args.length, args.seed, args.step)
+        cli.writable_folder(out)
+        for case in cases:
+            results.check_run_folder(out / f"{case.surface}_{case.speed:g}")
+        prepare("fmi")
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
         return 2
-    rows = run_cases(out, args.length, args.seed, args.step)
+    except RuntimeError as exc:  # building the FMUs (no C compiler ...)
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    flag = cli.InterruptFlag()
+    code = 0
+    try:
+        with flag.installed():
+            rows = run_cases(out, cases, flag=flag)
+    except cli.Interrupted as exc:
+        rows = exc.rows
+        code = cli.EXIT_INTERRUPTED
+        print(f"interrupted: the {len(rows)} cases run before are kept; the table lists them",
+              file=sys.stderr)
+    except OSError as exc:
+        where = f": {exc.filename}" if exc.filename else ""
+        print(f"error: {exc.strerror or exc}{where}", file=sys.stderr)
+        return 1
     (out / "table.md").write_text(table(rows))
     print(f"table in {out / 'table.md'}")
+    if code:
+        return code
     return 0 if all(not isinstance(f, str) for _, _, f in rows) else 1
 
 

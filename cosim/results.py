@@ -8,8 +8,16 @@ Peak and RMS are those of ``rover.chassis.az``, the centroid vertical accelerati
 averaged over each communication step (the reading of an accelerometer sampled at 1/h,
 100 Hz by default). The within-step extreme ``rover.chassis.az_peak`` is recorded and
 plotted, but it depends on the rover's internal step and does not converge with it.
+
+A run's folder is written whole or not at all (``staged``): its files go into a
+temporary folder beside it, which then replaces it, so a folder never mixes the files
+of two runs and a run that could not be written leaves the previous one as it was.
 """
 import json
+import os
+import shutil
+import uuid
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +25,10 @@ import numpy as np
 from cosim import analysis
 
 WHEELS = (1, 2, 3)
+#: The files a run folder holds (cosim/run.py, the runs of a sweep). A folder holding
+#: nothing else is a run's: a new run may replace it whole.
+RUN_FILES = ("timeseries.csv", "summary.json", "acceleration.png", "spectrum.png",
+             "profile.png", "forces.png", "error.txt")
 
 
 def analysis_window(result):
@@ -29,8 +41,9 @@ def analysis_window(result):
     return mask
 
 
-def summary(result):
-    """Dict of the run's figures (SI units, accelerations also in g)."""
+def summary(result, record=None):
+    """Dict of the run's figures (SI units, accelerations also in g), after ``record``
+    (what ran: cosim.run.run_record) when given."""
     mask = analysis_window(result)
     t = result["time"][mask]
     az = result["rover.chassis.az"][mask]
@@ -42,11 +55,9 @@ def summary(result):
     rms = analysis.rms(az)
     slip = np.concatenate([result[f"wheel{i}.slip"][mask] for i in WHEELS])
     return {
-        "surface": result.case.surface,
-        "speed_command_m_per_h": result.case.speed,
-        "length_m": result.case.length,
-        "seed": result.case.seed,
-        "communication_step_s": dt,
+        **case_fields(result.case),
+        **(record or {}),
+        "status": "done",
         "complete": result.complete,
         "window_s": [float(t[0]), float(t[-1])],
         "peak_az_m_s2": peak,
@@ -62,9 +73,93 @@ def summary(result):
     }
 
 
+def case_fields(case):
+    """The case's own fields as the summary names them."""
+    return {"surface": case.surface, "speed_command_m_per_h": case.speed,
+            "length_m": case.length, "seed": case.seed,
+            "communication_step_s": float(case.step)}
+
+
+def failure_summary(result, record, error):
+    """The summary of a run that an FMU stopped: what ran, and the error (no figures)."""
+    return {**case_fields(result.case), **(record or {}), "status": "failed",
+            "complete": False, "error": error,
+            "failed_after_s": float(result["time"][-1]) if len(result.data) else 0.0}
+
+
+def check_run_folder(folder):
+    """ValueError unless ``folder`` may receive a run: new, empty, or a run's (holding
+    only RUN_FILES), and not a file. Run folders are replaced whole, so this is what
+    keeps a run from deleting anything else."""
+    folder = Path(folder)
+    if folder.exists() and not folder.is_dir():
+        raise ValueError(f"output folder {str(folder)!r} is a file, not a folder")
+    if folder.is_dir():
+        others = sorted(p.name for p in folder.iterdir() if p.name not in RUN_FILES)
+        if others:
+            shown = ", ".join(others[:3]) + (", ..." if len(others) > 3 else "")
+            raise ValueError(f"output folder {str(folder)!r} holds files that are not a "
+                             f"run's ({shown}): a run replaces its folder whole; give a new "
+                             "folder, an empty one or an earlier run's")
+
+
+@contextmanager
+def staged(folder):
+    """Yield a new temporary folder beside ``folder`` to write a run into; when the block
+    ends without an exception it replaces ``folder`` (renamed into place), else it is
+    removed and ``folder`` stays as it was.
+
+    The replacement is two renames (the old folder aside, the new one in), so a reader
+    sees the old run or the new one, never a mix; the old one is then deleted.
+    """
+    folder = Path(folder)
+    folder.parent.mkdir(parents=True, exist_ok=True)
+    tag = uuid.uuid4().hex[:8]
+    staging = folder.parent / f".{folder.name}.partial-{tag}"
+    staging.mkdir()
+    try:
+        yield staging
+    except BaseException:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise
+    if folder.exists():
+        old = folder.parent / f".{folder.name}.old-{tag}"
+        os.rename(folder, old)
+        os.rename(staging, folder)
+        shutil.rmtree(old, ignore_errors=True)
+    else:
+        os.rename(staging, folder)
+
+
+def column_units(columns):
+    """{column: unit} of recorded columns (``time`` and ``<instance>.<variable>``): the
+    unit of each variable in its FMU's model description (the built FMUs)."""
+    from fmpy import read_model_description
+
+    from cosim.build import ensure_fmu
+    from cosim.master import INSTANCES
+    units = {}
+    for fmu in sorted(set(INSTANCES.values())):
+        md = read_model_description(str(ensure_fmu(fmu)))
+        units[fmu] = {v.name: v.unit for v in md.modelVariables}
+    out = {"time": "s"}
+    for column in columns[1:]:
+        instance, _, variable = column.partition(".")
+        out[column] = units[INSTANCES[instance]][variable] or "1"
+    return out
+
+
+def csv_header(columns):
+    """The CSV header: quoted names with their units in brackets, e.g.
+    ``"rover.chassis.az [m/s2]"``."""
+    units = column_units(columns)
+    return ",".join(f'"{c} [{units[c]}]"' for c in columns)
+
+
 def write_csv(result, path):
-    """Time series in the FMI cross-check CSV style: time first, quoted names."""
-    header = ",".join(f'"{c}"' for c in result.columns)
+    """Time series in the FMI cross-check CSV style: time first, quoted names (with
+    their units, csv_header)."""
+    header = csv_header(result.columns)
     np.savetxt(path, result.data, delimiter=",", header=header, comments="", fmt="%.10g")
 
 

@@ -4,9 +4,21 @@ Drives the planar half-rover over one surface at one speed with the three FMUs c
 by the master (see docs/architecture.md) and writes, into the output folder:
 timeseries.csv, summary.json and the PNG plots acceleration, spectrum, profile, forces.
 
-Exit codes: 0 done; 1 an FMU failed during the run (results up to then are saved);
-2 bad command line or output folder.
+The output folder is ``--out DIR``, or by default
+``results/<surface>-<speed>mh-seed<seed>-<key>``, the key being the first 12 hex digits
+of the SHA-256 of the whole case and backend (the name a sweep gives the same run, see
+cosim.experiment_spec). It is written whole or not at all (cosim.results.staged): it
+holds one run's files, and summary.json says what ran (run_record).
+
+Exit codes: 0 done; 1 an FMU failed during the run (its time series up to then and a
+summary saying so are saved), or the environment failed (no C compiler to build the
+FMUs, a full disk); 2 bad command line or output folder; 130 interrupted (Ctrl-C or
+SIGTERM: nothing of the run is written, the output folder is as it was).
 """
+import hashlib
+import os
+import shlex
+import subprocess
 import sys
 from pathlib import Path
 
@@ -17,7 +29,10 @@ from cosim import cli, master, results, ssp  # noqa: E402
 from cosim.experiment_spec import RESERVED  # noqa: E402
 from cosim.fmi_host import exit_without_teardown  # noqa: E402
 
-DEFAULT_OUT = "results"
+DEFAULT_OUT = Path("results")
+#: A run's record (every communication point, every recorded column, float64) must fit
+#: in this fraction of the machine's memory.
+MEMORY_SHARE = 0.5
 
 
 def parse_setting(text):
@@ -41,8 +56,9 @@ def build_parser():
                     "surface and write the centroid acceleration, its spectrum and plots.")
     parser.add_argument("--surface", default="rough_mare",
                         help=f"terrain: {', '.join(master.SURFACES)} (default rough_mare)")
-    parser.add_argument("--speed", type=float, default=200.0,
-                        help="commanded speed in m/h (default 200, as in the paper)")
+    parser.add_argument("--speed", type=cli.speed, default=200.0,
+                        help=f"commanded speed in m/h, at most {cli.MAX_SPEED:g} (default 200, "
+                             "as in the paper)")
     parser.add_argument("--length", type=float, default=10.0,
                         help="length of the rough section in m (default 10, as in the paper)")
     parser.add_argument("--seed", type=cli.seed, default=1,
@@ -57,8 +73,9 @@ def build_parser():
                         metavar="INSTANCE.VARIABLE=VALUE",
                         help="set any FMU parameter; instances: terrain, wheel1, wheel2, wheel3, "
                              "wheels (all three), rover; repeatable")
-    parser.add_argument("--out", default=DEFAULT_OUT,
-                        help=f"output folder (default ./{DEFAULT_OUT}/<surface>)")
+    parser.add_argument("--out", type=cli.folder, default=None,
+                        help=f"output folder, replaced whole by the run (default "
+                             f"./{DEFAULT_OUT}/<surface>-<speed>mh-seed<seed>-<key>)")
     parser.add_argument("--direct", action="store_true",
                         help="couple the models in-process without FMI (for comparison)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
@@ -102,21 +119,124 @@ def case_from_args(args):
                        seed=args.seed, step=args.step, soil=args.soil, settings=settings)
 
 
-def output_folder(args, name):
-    folder = Path(args.out)
-    if args.out == DEFAULT_OUT:
-        folder = folder / name
+# -- what ran --------------------------------------------------------------------------
+def file_sha256(path):
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def fmu_versions(backend, system=None):
+    """{FMU name: {"sha256": of the FMU file, "source_sha256": of its sources}} of the
+    FMUs a run uses: the built ones ("fmi"; cosim.build.source_hash is what decides a
+    rebuild), the source tree ("direct": no file), or the SSP's ("ssp": its entries)."""
+    from cosim.build import ensure_fmu, fmu_scripts, source_hash
+    names = sorted(set(master.INSTANCES.values()))
+    if backend == "ssp":
+        import zipfile
+        with zipfile.ZipFile(system.path) as archive:
+            entries = {fmu.model: fmu.entry for fmu in system.components.values()}
+            return {name: {"entry": entries[name],
+                           "sha256": hashlib.sha256(archive.read(entries[name])).hexdigest()}
+                    for name in names}
+    scripts = fmu_scripts()
+    versions = {name: {"source_sha256": source_hash(scripts[name])} for name in names}
+    if backend == "fmi":
+        for name in names:
+            versions[name]["sha256"] = file_sha256(ensure_fmu(name))
+    return versions
+
+
+def rerun_command(case, backend, ssp_file=None, parameter_set=None):
+    """The command line that runs ``case`` again (without --out)."""
+    if backend == "ssp":
+        return shlex.join(["python", "cosim/run.py", "--ssp", str(ssp_file),
+                           "--parameter-set", parameter_set])
+    words = ["python", "cosim/run.py", "--surface", case.surface, "--speed", repr(case.speed),
+             "--length", repr(float(case.length)), "--seed", str(case.seed),
+             "--step", repr(float(case.step))]
+    if case.soil is not None:
+        words += ["--soil", case.soil]
+    for instance, values in sorted(case.settings.items()):
+        words += [w for variable, value in sorted(values.items())
+                  for w in ("--set", f"{instance}.{variable}={float(value)!r}")]
+    if backend == "direct":
+        words.append("--direct")
+    return shlex.join(words)
+
+
+def run_record(case, backend, system=None, parameter_set=None):
+    """What ran, for summary.json: enough to run it again.
+
+    Returns a dict: "soil" (the soil set, the FMU's default when the case names none),
+    "settings" ({instance: {variable: value}}: the FMU parameters set beyond the case
+    fields), "backend" ("fmi", "direct" or "ssp"), "ssp" (the archive's path and SHA-256
+    and the parameter set, or None), "fmus" (fmu_versions), "model_version" (the hash of
+    the FMUs' sources and the master's modules, as a sweep's index records it) and
+    "rerun" (rerun_command).
+    """
+    from cosim.experiment_exec import CaseRunner
+    soil = case.soil if case.soil is not None else next(iter(master.soil_codes()))
+    ssp_record = None
+    if system is not None:
+        ssp_record = {"file": str(system.path), "sha256": file_sha256(system.path),
+                      "parameter_set": parameter_set}
+    return {"soil": soil,
+            "settings": {inst: {var: float(v) for var, v in sorted(values.items())}
+                         for inst, values in sorted(case.settings.items())},
+            "backend": backend, "ssp": ssp_record,
+            "fmus": fmu_versions(backend, system),
+            "model_version": CaseRunner("direct" if backend == "direct" else "fmi").version(),
+            "rerun": rerun_command(case, backend, system and system.path, parameter_set)}
+
+
+def default_folder(case, backend, system=None):
+    """``results/<surface>-<speed>mh-seed<seed>-<key>``: the folder a sweep gives the
+    same run (key: SHA-256 of the case and backend; an SSP's backend is its hash)."""
+    from cosim.experiment_spec import Run, run_key
+    parameters = {"surface": case.surface, "speed": case.speed, "length": case.length,
+                  "seed": case.seed, "step": case.step, "soil": case.soil,
+                  "settings": case.settings}
+    if system is not None:
+        backend = f"ssp:{file_sha256(system.path)}"
+    return DEFAULT_OUT / Run(parameters, backend, run_key(parameters, backend)).folder_name
+
+
+# -- checks before any work ------------------------------------------------------------
+def check_record_size(case):
+    """ValueError if the run's record would not fit in MEMORY_SHARE of the memory.
+
+    The record has a row per communication point up to the master's time limit
+    (cosim.master.simulate: 1.5 times the time to drive run-in and section at the
+    commanded speed, plus 10 s)."""
+    master.import_sources()
+    from terrain_profile.profile import DEFAULT_RUN_IN
+    run_in = float(case.settings.get("terrain", {}).get("run_in", DEFAULT_RUN_IN))
+    seconds = 1.5 * (run_in + case.length) / (case.speed * master.MPH) + 10.0
+    rows = seconds / case.step
+    size = rows * len(master.record_columns()) * 8
+    memory = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    if size > MEMORY_SHARE * memory:
+        raise ValueError(f"the run would record up to {rows:.3g} communication points "
+                         f"({size / 2**30:.3g} GiB), more than {MEMORY_SHARE:.0%} of this "
+                         f"machine's memory ({memory / 2**30:.3g} GiB): raise --speed or "
+                         "--step, or shorten --length")
+
+
+def prepare(backend):
+    """Build what the run needs before it starts (the FMUs, or the compiled parts of the
+    in-process models); RuntimeError naming the problem (an environment error)."""
+    from cosim import build
     try:
-        folder.mkdir(parents=True, exist_ok=True)
-        probe = folder / ".write-test"
-        probe.write_text("")
-        probe.unlink()
-    except OSError as exc:
-        raise ValueError(f"output folder {str(folder)!r} is not writable: "
-                         f"{exc.strerror or exc}") from None
-    return folder
+        if backend == "fmi":
+            build.ensure_all()
+        elif backend == "direct":
+            for script in build.fmu_scripts().values():
+                build.build_in_place(script.parent)
+    except subprocess.CalledProcessError as exc:
+        raise RuntimeError(f"building the FMUs failed: {shlex.join(exc.cmd)} exited with "
+                           f"status {exc.returncode}") from None
 
 
+# -- the run ---------------------------------------------------------------------------
 def _progress_bar(quiet):
     if quiet or not sys.stderr.isatty():
         return None, None
@@ -132,13 +252,20 @@ def _progress_bar(quiet):
     return update, bar
 
 
-def save(result, folder):
-    """Write CSV, summary and plots; returns the summary."""
+def save(result, folder, record=None):
+    """Write CSV, summary (with ``record``, what ran) and plots; returns the summary."""
     results.write_csv(result, folder / "timeseries.csv")
-    figures = results.summary(result)
+    figures = results.summary(result, record)
     results.write_summary(figures, folder / "summary.json")
     results.write_plots(result, figures, folder)
     return figures
+
+
+def save_failure(result, folder, record, error):
+    """Write the time series up to a failure and a summary saying so."""
+    results.write_csv(result, folder / "timeseries.csv")
+    results.write_summary(results.failure_summary(result, record, str(error)),
+                          folder / "summary.json")
 
 
 def print_summary(figures, folder):
@@ -153,42 +280,82 @@ def print_summary(figures, folder):
     print(f"results in {folder}")
 
 
+def error(message, code):
+    print(f"error: {message}", file=sys.stderr)
+    return code
+
+
 def main(argv=None):
     parser = build_parser()
     args = parser.parse_args(argv)
+    system = parameter_set = None
     try:
         if args.ssp:  # -- SSP archives (cosim/ssp.py) --
-            system, name, case = ssp_case(parser, args)
+            system, parameter_set, case = ssp_case(parser, args)
+            backend = "ssp"
         elif args.parameter_set:
             raise ValueError("--parameter-set needs --ssp FILE")
         else:
-            case, name = case_from_args(args), args.surface
+            case = case_from_args(args)
+            backend = "direct" if args.direct else "fmi"
         case.parameters(master.soil_codes())  # validates before any FMU is loaded
-        folder = output_folder(args, name)
+        check_record_size(case)
+        folder = args.out if args.out is not None else default_folder(case, backend, system)
+        results.check_run_folder(folder)
+        cli.writable_folder(folder.parent)
     except ValueError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    backend = master.DirectBackend() if args.direct else master.FmiBackend()
+        return error(exc, 2)
+    flag = cli.InterruptFlag()
+    with flag.installed():
+        try:
+            return _run(args, case, backend, system, parameter_set, folder, flag)
+        except cli.Interrupted:
+            print(f"interrupted: the run was stopped and nothing of it is written "
+                  f"({folder} is as it was)", file=sys.stderr)
+            return cli.EXIT_INTERRUPTED
+        except ValueError as exc:  # a --set naming an unknown variable, a bad value
+            return error(exc, 2)
+        except RuntimeError as exc:  # building the FMUs (no C compiler ...)
+            return error(exc, 1)
+        except OSError as exc:  # writing (a full disk ...): the staged folder is removed
+            where = f": {exc.filename}" if exc.filename else ""
+            return error(f"{exc.strerror or exc}{where} (the output folder {folder} is as "
+                         "it was)", 1)
+
+
+def _run(args, case, backend, system, parameter_set, folder, flag):
+    prepare(backend)
     update, bar = _progress_bar(args.quiet)
-    try:
-        if args.ssp:  # -- SSP archives (cosim/ssp.py) --
-            result = ssp.simulate_case(system, case, folder, progress=update)
+
+    def progress(k, n):
+        flag.check()
+        if update is not None:
+            update(k, n)
+    with results.staged(folder) as staging:
+        try:
+            with flag.deferred():
+                if system is not None:  # -- SSP archives (cosim/ssp.py) --
+                    result = ssp.simulate_case(system, case, staging, progress=progress)
+                else:
+                    engine = master.DirectBackend() if backend == "direct" else master.FmiBackend()
+                    result = master.simulate(case, engine, progress=progress)
+        except master.SimulationFailed as exc:
+            failure = exc
         else:
-            result = master.simulate(case, backend, progress=update)
-    except ValueError as exc:  # a --set naming an unknown variable, a bad value
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    except master.SimulationFailed as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        partial = exc.result
-        results.write_csv(partial, folder / "timeseries.csv")
+            failure = None
+        finally:
+            if bar is not None:
+                bar.close()
+        record = run_record(case, backend, system, parameter_set)
+        if failure is not None:
+            save_failure(failure.result, staging, record, failure)
+        else:
+            figures = save(result, staging, record)
+    if failure is not None:
+        print(f"error: {failure}", file=sys.stderr)
         print(f"the time series up to the failure is in {folder / 'timeseries.csv'}",
               file=sys.stderr)
         return 1
-    finally:
-        if bar is not None:
-            bar.close()
-    figures = save(result, folder)
     if not args.quiet:
         print_summary(figures, folder)
     return 0

@@ -37,7 +37,7 @@ def test_short_run_writes_csv_summary_and_plots(short_run):
     assert summary["peak_az_g"] == pytest.approx(summary["peak_az_m_s2"] / 9.80665)
     assert summary["peak_az_m_s2"] >= summary["rms_az_m_s2"] > 0
     header = (out / "timeseries.csv").read_text().splitlines()[0]
-    assert header.startswith('"time","rover.chassis.x"')
+    assert header.startswith('"time [s]","rover.chassis.x [m]"')
     data = np.loadtxt(out / "timeseries.csv", delimiter=",", skiprows=1)
     assert np.all(np.diff(data[:, 0]) > 0) and np.all(np.isfinite(data))
     for name in ("acceleration", "spectrum", "profile", "forces"):
@@ -61,8 +61,10 @@ def test_help_documents_every_option():
 
 @pytest.mark.parametrize("args, message", [
     (["--surface", "cheese"], "unknown surface 'cheese': valid surfaces are flat, smooth_mare"),
-    (["--speed", "0"], "speed 0.0 m/h is out of range: must be > 0"),
-    (["--speed", "-5"], "speed -5.0 m/h is out of range"),
+    (["--speed", "0"], "speed 0 m/h is out of range: must be in (0, 3600] m/h"),
+    (["--speed", "-5"], "speed -5 m/h is out of range"),
+    (["--speed", "3601"], "speed 3601 m/h is out of range: must be in (0, 3600] m/h"),
+    (["--speed", "0.001"], "the run would record up to 3.24e+09 communication points"),
     (["--length", "-1"], "length -1.0 m is out of range: must be > 0"),
     (["--step", "0"], "communication step 0.0 s is out of range"),
     (["--set", "rover.speed"], "expected INSTANCE.VARIABLE=VALUE"),
@@ -118,4 +120,11 @@ def test_fmu_failing_mid_run_is_reported_and_the_record_saved(tmp_path):
     step = master.default_step("flat")
     assert 0.0 < failed_at and data[-1, 0] == pytest.approx(failed_at - step)
     assert np.all(np.isfinite(data))
-    assert not (tmp_path / "summary.json").exists()
+    # the summary says that the run failed and what ran; no figures, no plots
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["status"] == "failed" and summary["complete"] is False
+    assert summary["error"] == first.removeprefix("error: ")
+    assert summary["failed_after_s"] == pytest.approx(failed_at - step)
+    assert summary["settings"] == {"wheels": {"soil.kphi": 2000.0, "soil.kc": 0.0}}
+    assert "peak_az_g" not in summary
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["summary.json", "timeseries.csv"]

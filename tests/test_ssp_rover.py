@@ -83,9 +83,18 @@ def test_run_with_ssp_equals_the_command_line_case(tmp_path):
         by_options.stderr.replace(str(tmp_path / "b"), "")
     a, b = tmp_path / "a", tmp_path / "b"
     assert (a / "timeseries.csv").read_bytes() == (b / "timeseries.csv").read_bytes()
-    if by_ssp.returncode == 0:
-        assert (json.loads((a / "summary.json").read_text())
-                == json.loads((b / "summary.json").read_text()))
+    summary_a = json.loads((a / "summary.json").read_text())
+    summary_b = json.loads((b / "summary.json").read_text())
+    # the same case and figures; the record says where the FMUs came from (the SSP
+    # packs the built FMUs: the same files)
+    how = ("backend", "ssp", "fmus", "rerun")
+    assert ({k: v for k, v in summary_a.items() if k not in how}
+            == {k: v for k, v in summary_b.items() if k not in how})
+    assert (summary_a["backend"], summary_b["backend"]) == ("ssp", "fmi")
+    assert summary_a["ssp"]["parameter_set"] == "short"
+    assert summary_a["rerun"].endswith("--parameter-set short")
+    for name, fmu in summary_a["fmus"].items():
+        assert fmu["sha256"] == summary_b["fmus"][name]["sha256"]
     # the FMUs were extracted into the output folder and removed again
     assert sorted(p.name for p in a.iterdir()) == sorted(p.name for p in b.iterdir())
 
