@@ -205,7 +205,8 @@ def build_parser():
     sub = parser.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="run (or resume) the full factorial of a spec")
     run.add_argument("spec", help="experiment spec (TOML), e.g. experiments/paper_study.toml")
-    run.add_argument("--out", help="output folder (default results/experiments/<name>)")
+    run.add_argument("--out", type=cli.folder,
+                     help="output folder (default results/experiments/<name>)")
     where = run.add_mutually_exclusive_group()
     where.add_argument("--workers", type=int, help="local worker processes (default: CPUs)")
     where.add_argument("--scheduler", metavar="ADDRESS",
@@ -218,10 +219,11 @@ def build_parser():
     run.add_argument("--quiet", action="store_true", help="no progress bar and no table")
     plan = sub.add_parser("plan", help="check a spec and list its runs")
     plan.add_argument("spec")
-    plan.add_argument("--out", help="output folder to compare with (default as for run)")
+    plan.add_argument("--out", type=cli.folder,
+                      help="output folder to compare with (default as for run)")
     plan.add_argument("--max-runs", type=int)
     report = sub.add_parser("report", help="write the report of an output folder")
-    report.add_argument("out", help="output folder of a sweep")
+    report.add_argument("out", type=cli.folder, help="output folder of a sweep")
     return parser
 
 

@@ -42,7 +42,7 @@ except ModuleNotFoundError:  # Python 3.10: the same parser from PyPI (see pypro
     import tomli as tomllib
 
 from cosim import master
-from cosim.cli import MAX_SEED
+from cosim.cli import MAX_SEED, check_speed
 
 CASE_FIELDS = ("surface", "speed", "length", "seed", "step", "soil")
 GROUP_INSTANCES = tuple(master.INSTANCES) + ("wheels",)
@@ -169,6 +169,8 @@ def check_value(name, value):
     if not _number(value):
         raise SpecError(f"value {value!r} is not a number")
     try:
+        if name == "speed":
+            check_speed(float(value))
         master.Case(**{name: float(value)}).parameters({})
     except ValueError as exc:
         raise SpecError(str(exc)) from None

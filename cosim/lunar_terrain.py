@@ -18,6 +18,7 @@ Exit codes: 0 done; 2 bad command line or parameter (the message says which).
 """
 import csv
 import json
+import os
 import sys
 from dataclasses import asdict
 from pathlib import Path
@@ -30,13 +31,19 @@ if str(ROOT / "fmus") not in sys.path:
 
 from cosim import cli  # noqa: E402
 from terrain_profile import boulders, craters, mesh_export  # noqa: E402
-from terrain_profile.landing_area import LandingAreaConfig, generate  # noqa: E402
+from terrain_profile.landing_area import LandingAreaConfig, generate, grid_points  # noqa: E402
 
 FORMATS = ("npy", "asc", "obj", "stl", "png")
 PREFIX = "landing_area"
 #: Hillshade light: azimuth clockwise from north and elevation above the horizon [deg].
 SUN_AZIMUTH = 315.0
 SUN_ELEVATION = 30.0
+#: Peak memory per grid point with every format [bytes]: measured 207 MB for 601 x 601
+#: points and 717 MB for 1201 x 1201 (``/usr/bin/time -f %M python -m
+#: cosim.lunar_terrain --size 30|60 --resolution 0.05``), so about 470 bytes a point.
+BYTES_PER_POINT = 500
+#: A grid must fit in this fraction of the machine's memory.
+MEMORY_SHARE = 0.5
 
 
 def build_parser():
@@ -53,7 +60,7 @@ def build_parser():
     parser.add_argument("--resolution", type=float, default=0.05, help="grid spacing [m]")
     parser.add_argument("--seed", type=cli.seed, default=1,
                         help=f"random seed, 0 to {cli.MAX_SEED} (default 1)")
-    parser.add_argument("--out", type=Path, required=True, help="output folder")
+    parser.add_argument("--out", type=cli.folder, required=True, help="output folder")
     parser.add_argument("--hurst", type=float, default=defaults.hurst,
                         help="Hurst exponent of the fBm base, 0 < H < 1")
     parser.add_argument("--sigma", type=float, default=defaults.sigma,
@@ -113,6 +120,18 @@ def config_from_args(args):
         boulder_law=None if args.boulder_law == "none" else args.boulder_law,
         boulder_d_min=args.boulder_min, boulder_d_max=args.boulder_max,
         min_cells=args.min_cells)
+
+
+def check_grid_size(size_x, size_y, resolution):
+    """ValueError if the grid would not fit in MEMORY_SHARE of the machine's memory."""
+    nx, ny = grid_points(size_x, resolution), grid_points(size_y, resolution)
+    need = nx * ny * BYTES_PER_POINT
+    memory = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    if need > MEMORY_SHARE * memory:
+        raise ValueError(f"a grid of {nx} x {ny} points needs about {need / 2**30:.3g} GiB, "
+                         f"more than {MEMORY_SHARE:.0%} of this machine's memory "
+                         f"({memory / 2**30:.3g} GiB): use a coarser --resolution or a "
+                         "smaller --size")
 
 
 def write_hillshade(path, heights, resolution):
@@ -196,6 +215,8 @@ def main(argv=None):
     try:
         config = config_from_args(args)
         size_y = args.size if args.size_y is None else args.size_y
+        check_grid_size(args.size, size_y, args.resolution)
+        cli.writable_folder(args.out)
         area = generate(args.size, size_y, args.resolution, args.seed, config)
         files = write_all(area, args.out, formats, config, args.seed)
     except (ValueError, OSError) as exc:

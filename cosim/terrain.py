@@ -161,9 +161,10 @@ def main(argv=None):
                         help="flat top length [m], 0 = default")
     parser.add_argument("--obstacle-angle", type=float, default=0.0,
                         help="ramp angle [rad], 0 = default")
-    parser.add_argument("--out", type=Path, required=True, help="output folder")
+    parser.add_argument("--out", type=cli.folder, required=True, help="output folder")
     args = parser.parse_args(argv)
     try:
+        cli.writable_folder(args.out)
         profile, paths = export(args.out, args.surface, args.seed, args.length, args.resolution,
                                 args.run_in, args.obstacle_height, args.obstacle_length,
                                 args.obstacle_angle)

@@ -150,7 +150,7 @@ def comparison_table(wheel, soil, soil_name):
 def build_parser():
     parser = cli.ArgumentParser(prog="python -m cosim.wheel_soil_plots",
                                      description=__doc__.split("\n")[0])
-    parser.add_argument("--out", required=True, type=Path, help="output folder")
+    parser.add_argument("--out", required=True, type=cli.folder, help="output folder")
     parser.add_argument("--soil", default="lrv_medium", choices=list(SOIL_SETS),
                         help="named soil set (default lrv_medium)")
     return parser
@@ -158,8 +158,12 @@ def build_parser():
 
 def main(argv=None):
     args = build_parser().parse_args(argv)
+    try:
+        cli.writable_folder(args.out)
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     wheel, soil = default_wheel(), SOIL_SETS[args.soil]
-    args.out.mkdir(parents=True, exist_ok=True)
     plot_drawbar_pull(wheel, soil, args.soil, args.out / "drawbar_pull_vs_slip.png")
     plot_thrust_breakdown(wheel, soil, args.soil, args.out / "thrust_breakdown_vs_sinkage.png")
     table = comparison_table(wheel, soil, args.soil)
