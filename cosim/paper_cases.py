@@ -6,9 +6,18 @@ run's folder as ``python cosim/run.py`` does, and writes ``DIR/table.md``: peak 
 centroid vertical acceleration and dominant frequency beside the paper's reported values
 (about 0.5 g, 1.5 g and 1.8 g peak at 200 m/h on smooth mare, rough mare and rough
 upland; a dominant frequency of about 0.5 Hz). Nothing is tuned to those values.
+
+The cases are checked before the first one runs. Each case's folder
+``DIR/<surface>_<speed>`` is written whole (cosim.results.staged), a failed case's with
+its time series up to the failure and a summary saying so.
+
+Exit codes: 0 every case done; 1 a case failed, or the environment did (no C compiler,
+a full disk); 2 bad command line or output folder; 130 interrupted (the cases run so far
+are kept and listed in the table).
 """
 import sys
 import time
+from contextlib import nullcontext
 from pathlib import Path
 
 if __package__ in (None, ""):
@@ -17,13 +26,12 @@ if __package__ in (None, ""):
 from cosim import cli, master, results  # noqa: E402
 from cosim.experiment_report import paper_value  # noqa: E402
 from cosim.fmi_host import exit_without_teardown  # noqa: E402
-from cosim.run import prepare, run_record, save  # noqa: E402
+from cosim.run import prepare, run_record, save, save_failure  # noqa: E402
 
 #: (surface, speed [m/h]) of the paper's cases, in its order.
 CASES = (("flat", 200.0), ("obstacle_two_side", 200.0), ("obstacle_one_side", 200.0),
          ("smooth_mare", 100.0), ("smooth_mare", 200.0), ("rough_mare", 100.0),
          ("rough_mare", 200.0), ("rough_upland", 100.0), ("rough_upland", 200.0))
-
 
 
 def paper_cases(length=None, seed=1, step=None, cases=CASES):
@@ -55,22 +63,24 @@ def run_cases(out, cases, echo=print, flag=None):
         try:
             results.check_run_folder(folder)
             with results.staged(folder) as staging:
-                if flag is None:
-                    result = master.simulate(case)
+                try:
+                    with flag.deferred() if flag is not None else nullcontext():
+                        result = master.simulate(case, progress=flag and flag.check)
+                except master.SimulationFailed as exc:
+                    failure = exc
+                    save_failure(exc.result, staging, run_record(case, "fmi"), exc)
                 else:
-                    with flag.deferred():
-                        result = master.simulate(case, progress=flag.check)
-                record = run_record(case, "fmi")
-                figures = save(result, staging, record)
-                figures["wall_time_s"] = time.perf_counter() - start
-                results.write_summary(figures, staging / "summary.json")
-        except master.SimulationFailed as exc:
-            rows.append((case.surface, case.speed, str(exc)))
-            echo(f"{case.surface} at {case.speed:g} m/h: FAILED: {exc}")
-            continue
+                    failure = None
+                    figures = save(result, staging, run_record(case, "fmi"))
+                    figures["wall_time_s"] = time.perf_counter() - start
+                    results.write_summary(figures, staging / "summary.json")
         except cli.Interrupted as exc:
             exc.rows = rows
             raise
+        if failure is not None:
+            rows.append((case.surface, case.speed, str(failure)))
+            echo(f"{case.surface} at {case.speed:g} m/h: FAILED: {failure}")
+            continue
         rows.append((case.surface, case.speed, figures))
         echo(f"{case.surface} at {case.speed:g} m/h: peak {figures['peak_az_g']:.3g} g, "
              f"RMS {figures['rms_az_g']:.3g} g, {figures['dominant_frequency_hz']:.3g} Hz "

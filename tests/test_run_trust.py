@@ -234,6 +234,20 @@ def test_paper_cases_interrupted_keeps_the_cases_run(tmp_path):
     assert leftovers(tmp_path) == []
 
 
+def test_paper_cases_failed_case_replaces_its_folder_whole(tmp_path):
+    from cosim import master, paper_cases
+    folder = tmp_path / "flat_800"
+    folder.mkdir()
+    (folder / "summary.json").write_text('{"earlier": true}')
+    (folder / "forces.png").write_bytes(b"earlier")
+    sinks = master.Case(surface="flat", speed=800.0, length=0.3,
+                        settings={"wheels": {"soil.kphi": 2000.0, "soil.kc": 0.0}})
+    rows = paper_cases.run_cases(tmp_path, [sinks], echo=lambda line: None)
+    assert isinstance(rows[0][2], str) and "failed at t = " in rows[0][2]
+    assert summary_of(folder)["status"] == "failed"
+    assert sorted(p.name for p in folder.iterdir()) == ["summary.json", "timeseries.csv"]
+
+
 # -- 9. where the files go ----------------------------------------------------------------
 def test_out_is_the_folder_however_it_is_written(tmp_path):
     for out in ("results", "./results"):
