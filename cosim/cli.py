@@ -7,6 +7,7 @@ and exits 2), before any work starts.
 """
 import argparse
 import math
+import os
 import signal
 from contextlib import contextmanager
 from pathlib import Path
@@ -17,6 +18,9 @@ MAX_SEED = 2**31 - 1
 
 #: Commanded speed bound [m/h]: RoverPlanar's speed_command is at most 1 m/s.
 MAX_SPEED = 3600.0
+
+#: What a command may need of the machine's memory, as a fraction of it.
+MEMORY_SHARE = 0.5
 
 #: Exit status of a command stopped by Ctrl-C (128 + SIGINT, the shells' convention).
 EXIT_INTERRUPTED = 130
@@ -58,6 +62,16 @@ def speed(text):
     except ValueError as exc:
         message = str(exc) if "out of range" in str(exc) else f"speed {text!r} is not a number"
         raise argparse.ArgumentTypeError(message) from None
+
+
+def check_memory(need, what, remedy):
+    """ValueError if ``need`` bytes (for ``what``, e.g. "a grid of 10 x 10 points") are
+    more than MEMORY_SHARE of the machine's memory; the message ends with ``remedy``."""
+    memory = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    if need > MEMORY_SHARE * memory:
+        raise ValueError(f"{what} needs about {need / 2**30:.3g} GiB, more than "
+                         f"{MEMORY_SHARE:.0%} of this machine's memory "
+                         f"({memory / 2**30:.3g} GiB): {remedy}")
 
 
 def folder(text):

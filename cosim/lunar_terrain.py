@@ -18,7 +18,6 @@ Exit codes: 0 done; 2 bad command line or parameter (the message says which).
 """
 import csv
 import json
-import os
 import sys
 from dataclasses import asdict
 from pathlib import Path
@@ -42,8 +41,6 @@ SUN_ELEVATION = 30.0
 #: points and 717 MB for 1201 x 1201 (``/usr/bin/time -f %M python -m
 #: cosim.lunar_terrain --size 30|60 --resolution 0.05``), so about 470 bytes a point.
 BYTES_PER_POINT = 500
-#: A grid must fit in this fraction of the machine's memory.
-MEMORY_SHARE = 0.5
 
 
 def build_parser():
@@ -123,15 +120,10 @@ def config_from_args(args):
 
 
 def check_grid_size(size_x, size_y, resolution):
-    """ValueError if the grid would not fit in MEMORY_SHARE of the machine's memory."""
+    """ValueError if the grid would not fit in the memory (cli.check_memory)."""
     nx, ny = grid_points(size_x, resolution), grid_points(size_y, resolution)
-    need = nx * ny * BYTES_PER_POINT
-    memory = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
-    if need > MEMORY_SHARE * memory:
-        raise ValueError(f"a grid of {nx} x {ny} points needs about {need / 2**30:.3g} GiB, "
-                         f"more than {MEMORY_SHARE:.0%} of this machine's memory "
-                         f"({memory / 2**30:.3g} GiB): use a coarser --resolution or a "
-                         "smaller --size")
+    cli.check_memory(nx * ny * BYTES_PER_POINT, f"a grid of {nx} x {ny} points",
+                     "use a coarser --resolution or a smaller --size")
 
 
 def write_hillshade(path, heights, resolution):

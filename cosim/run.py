@@ -16,7 +16,6 @@ FMUs, a full disk); 2 bad command line or output folder; 130 interrupted (Ctrl-C
 SIGTERM: nothing of the run is written, the output folder is as it was).
 """
 import hashlib
-import os
 import shlex
 import subprocess
 import sys
@@ -30,9 +29,6 @@ from cosim.experiment_spec import RESERVED  # noqa: E402
 from cosim.fmi_host import exit_without_teardown  # noqa: E402
 
 DEFAULT_OUT = Path("results")
-#: A run's record (every communication point, every recorded column, float64) must fit
-#: in this fraction of the machine's memory.
-MEMORY_SHARE = 0.5
 
 
 def parse_setting(text):
@@ -202,7 +198,7 @@ def default_folder(case, backend, system=None):
 
 # -- checks before any work ------------------------------------------------------------
 def check_record_size(case):
-    """ValueError if the run's record would not fit in MEMORY_SHARE of the memory.
+    """ValueError if the run's record would not fit in the memory (cli.check_memory).
 
     The record has a row per communication point up to the master's time limit
     (cosim.master.simulate: 1.5 times the time to drive run-in and section at the
@@ -212,13 +208,9 @@ def check_record_size(case):
     run_in = float(case.settings.get("terrain", {}).get("run_in", DEFAULT_RUN_IN))
     seconds = 1.5 * (run_in + case.length) / (case.speed * master.MPH) + 10.0
     rows = seconds / case.step
-    size = rows * len(master.record_columns()) * 8
-    memory = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
-    if size > MEMORY_SHARE * memory:
-        raise ValueError(f"the run would record up to {rows:.3g} communication points "
-                         f"({size / 2**30:.3g} GiB), more than {MEMORY_SHARE:.0%} of this "
-                         f"machine's memory ({memory / 2**30:.3g} GiB): raise --speed or "
-                         "--step, or shorten --length")
+    cli.check_memory(rows * len(master.record_columns()) * 8,
+                     f"the run's record of up to {rows:.3g} communication points",
+                     "raise --speed or --step, or shorten --length")
 
 
 def prepare(backend):
