@@ -112,23 +112,23 @@ def staged(folder):
     The replacement is two renames (the old folder aside, the new one in), so a reader
     sees the old run or the new one, never a mix; the old one is then deleted.
     """
-    folder = Path(folder)
+    folder = Path(os.path.abspath(folder))  # "." and "./x" have a name and a parent
     folder.parent.mkdir(parents=True, exist_ok=True)
     tag = uuid.uuid4().hex[:8]
     staging = folder.parent / f".{folder.name}.partial-{tag}"
     staging.mkdir()
     try:
         yield staging
+        if folder.exists():
+            old = folder.parent / f".{folder.name}.old-{tag}"
+            os.rename(folder, old)
+            os.rename(staging, folder)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.rename(staging, folder)
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
         raise
-    if folder.exists():
-        old = folder.parent / f".{folder.name}.old-{tag}"
-        os.rename(folder, old)
-        os.rename(staging, folder)
-        shutil.rmtree(old, ignore_errors=True)
-    else:
-        os.rename(staging, folder)
 
 
 def column_units(columns):
