@@ -101,6 +101,12 @@ def writable_folder(path):
     return path
 
 
+def describe_os_error(exc):
+    """One line for an OSError: its reason and the file, e.g. "No space left on device:
+    out/forces.png"."""
+    return f"{exc.strerror or exc}: {exc.filename}" if exc.filename else f"{exc.strerror or exc}"
+
+
 class Interrupted(Exception):
     """Ctrl-C (or SIGTERM) arrived; raised where the work can stop cleanly."""
 

@@ -146,8 +146,7 @@ def main(argv=None):
         print(f"interrupted: the {len(rows)} cases run before are kept; the table lists them",
               file=sys.stderr)
     except OSError as exc:
-        where = f": {exc.filename}" if exc.filename else ""
-        print(f"error: {exc.strerror or exc}{where}", file=sys.stderr)
+        print(f"error: {cli.describe_os_error(exc)}", file=sys.stderr)
         return 1
     (out / "table.md").write_text(table(rows))
     print(f"table in {out / 'table.md'}")

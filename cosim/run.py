@@ -310,8 +310,7 @@ def main(argv=None):
         except RuntimeError as exc:  # building the FMUs (no C compiler ...)
             return error(exc, 1)
         except OSError as exc:  # writing (a full disk ...): the staged folder is removed
-            where = f": {exc.filename}" if exc.filename else ""
-            return error(f"{exc.strerror or exc}{where} (the output folder {folder} is as "
+            return error(f"{cli.describe_os_error(exc)} (the output folder {folder} is as "
                          "it was)", 1)
 
 

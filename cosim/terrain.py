@@ -171,6 +171,9 @@ def main(argv=None):
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # writing (a full disk ...)
+        print(f"error: {cli.describe_os_error(exc)}", file=sys.stderr)
+        return 1
     print(f"{profile.surface}: RMS of the section {profile.rms * 1e3:.2f} mm, "
           f"dx {profile.dx * 1e3:.4g} mm, x from 0 to {profile.x_end:g} m")
     for path in paths:

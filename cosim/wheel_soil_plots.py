@@ -16,7 +16,8 @@ on a named soil set (default lrv_medium) under the rover's load share
   load;
 - ``comparison.md``: the comparison table of docs/wheel_soil.md (also printed).
 
-Exit codes: 0 done; 2 bad command line (the message says which).
+Exit codes: 0 done; 1 writing failed (a full disk); 2 bad command line or output folder
+(the message says which).
 """
 import sys
 from pathlib import Path
@@ -164,10 +165,15 @@ def main(argv=None):
         print(f"error: {exc}", file=sys.stderr)
         return 2
     wheel, soil = default_wheel(), SOIL_SETS[args.soil]
-    plot_drawbar_pull(wheel, soil, args.soil, args.out / "drawbar_pull_vs_slip.png")
-    plot_thrust_breakdown(wheel, soil, args.soil, args.out / "thrust_breakdown_vs_sinkage.png")
-    table = comparison_table(wheel, soil, args.soil)
-    (args.out / "comparison.md").write_text(table)
+    try:
+        plot_drawbar_pull(wheel, soil, args.soil, args.out / "drawbar_pull_vs_slip.png")
+        plot_thrust_breakdown(wheel, soil, args.soil,
+                              args.out / "thrust_breakdown_vs_sinkage.png")
+        table = comparison_table(wheel, soil, args.soil)
+        (args.out / "comparison.md").write_text(table)
+    except OSError as exc:  # a full disk ...
+        print(f"error: {cli.describe_os_error(exc)}", file=sys.stderr)
+        return 1
     print(table)
     for name in ("drawbar_pull_vs_slip.png", "thrust_breakdown_vs_sinkage.png", "comparison.md"):
         print(f"wrote {args.out / name}")

@@ -201,6 +201,22 @@ def test_user_errors_of_the_other_commands_are_one_line(args, message, tmp_path)
     assert blocker.read_text() == "" and not (tmp_path / "out").exists()
 
 
+@pytest.mark.parametrize("module, writer, args", [
+    ("terrain", "write_csv", ["--surface", "flat"]),
+    ("wheel_soil_plots", "plot_drawbar_pull", []),
+])
+def test_full_disk_is_one_line_and_exit_1(module, writer, args, tmp_path, monkeypatch, capsys):
+    import errno
+    import importlib
+    command = importlib.import_module(f"cosim.{module}")
+
+    def full(*a, **kw):
+        raise OSError(errno.ENOSPC, "No space left on device", "out/x")
+    monkeypatch.setattr(command, writer, full)
+    assert command.main([*args, "--out", str(tmp_path)]) == 1
+    assert capsys.readouterr().err == "error: No space left on device: out/x\n"
+
+
 # -- 6. Ctrl-C ----------------------------------------------------------------------------
 def test_ctrl_c_says_interrupted_keeps_the_earlier_run_and_exits_130(tmp_path):
     import signal
