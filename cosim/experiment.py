@@ -25,7 +25,6 @@ Exit codes: 0 every run of the spec done; 1 some runs failed (recorded, with the
 error); 2 bad spec, command line, output folder or cluster; 130 interrupted (the runs
 recorded so far are kept; run the same command again to resume).
 """
-import argparse
 import fcntl
 import signal
 import sys
@@ -34,7 +33,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from cosim import experiment_report
+from cosim import cli, experiment_report
 from cosim.experiment_exec import (CaseRunner, DaskPool, LocalPool, ModelChanged, PoolError,
                                    dispatch, remove_partials)
 from cosim.experiment_index import Index, RunIndexError
@@ -200,13 +199,14 @@ class ProgressBar:
 
 
 def build_parser():
-    parser = argparse.ArgumentParser(
+    parser = cli.ArgumentParser(
         prog="python -m cosim.experiment",
         description="Sweeps and Monte Carlo studies of the lunar rover co-simulation.")
     sub = parser.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="run (or resume) the full factorial of a spec")
     run.add_argument("spec", help="experiment spec (TOML), e.g. experiments/paper_study.toml")
-    run.add_argument("--out", help="output folder (default results/experiments/<name>)")
+    run.add_argument("--out", type=cli.folder,
+                     help="output folder (default results/experiments/<name>)")
     where = run.add_mutually_exclusive_group()
     where.add_argument("--workers", type=int, help="local worker processes (default: CPUs)")
     where.add_argument("--scheduler", metavar="ADDRESS",
@@ -219,10 +219,11 @@ def build_parser():
     run.add_argument("--quiet", action="store_true", help="no progress bar and no table")
     plan = sub.add_parser("plan", help="check a spec and list its runs")
     plan.add_argument("spec")
-    plan.add_argument("--out", help="output folder to compare with (default as for run)")
+    plan.add_argument("--out", type=cli.folder,
+                      help="output folder to compare with (default as for run)")
     plan.add_argument("--max-runs", type=int)
     report = sub.add_parser("report", help="write the report of an output folder")
-    report.add_argument("out", help="output folder of a sweep")
+    report.add_argument("out", type=cli.folder, help="output folder of a sweep")
     return parser
 
 

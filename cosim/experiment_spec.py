@@ -43,6 +43,7 @@ except ModuleNotFoundError:  # Python 3.10: the same parser from PyPI (see pypro
     import tomli as tomllib
 
 from cosim import master
+from cosim.cli import MAX_SEED, check_speed
 from cosim.results import OUTPUTS
 
 CASE_FIELDS = ("surface", "speed", "length", "seed", "step", "soil")
@@ -50,7 +51,6 @@ GROUP_INSTANCES = tuple(master.INSTANCES) + ("wheels",)
 WHEEL_INSTANCES = tuple(f"wheel{i}" for i in master.WHEELS)
 BACKENDS = ("fmi", "direct")
 DEFAULT_MAX_RUNS = 10_000
-MAX_SEED = 2**31 - 1  # the FMI Integer range
 TABLES = ("experiment", "fixed", "factors")
 EXPERIMENT_KEYS = ("name", "description", "backend", "max_runs", "outputs")
 #: FMU variables that a Case field sets; the spec must use the field.
@@ -172,6 +172,8 @@ def check_value(name, value):
     if not _number(value):
         raise SpecError(f"value {value!r} is not a number")
     try:
+        if name == "speed":
+            check_speed(float(value))
         master.Case(**{name: float(value)}).parameters({})
     except ValueError as exc:
         raise SpecError(str(exc)) from None

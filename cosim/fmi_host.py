@@ -42,7 +42,8 @@ _LOGGER = fmi2CallbackLoggerTYPE(_dispatch_log)
 
 @lru_cache(maxsize=None)
 def unpacked(fmu_path):
-    """(model description, unzip directory) of an FMU, extracted once per process.
+    """(model description, unzip directory) of an FMU, extracted once per file content
+    (:func:`shared_unzip`).
 
     The cache key is the path; callers pass the path of a built FMU, which
     cosim.build replaces atomically when it rebuilds.

@@ -16,7 +16,6 @@ Builds the paper's landing-area terrain (fBm base, craters, boulders;
 
 Exit codes: 0 done; 2 bad command line or parameter (the message says which).
 """
-import argparse
 import csv
 import json
 import sys
@@ -29,19 +28,24 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT / "fmus") not in sys.path:
     sys.path.insert(0, str(ROOT / "fmus"))
 
+from cosim import cli  # noqa: E402
 from terrain_profile import boulders, craters, mesh_export  # noqa: E402
-from terrain_profile.landing_area import LandingAreaConfig, generate  # noqa: E402
+from terrain_profile.landing_area import LandingAreaConfig, generate, grid_points  # noqa: E402
 
 FORMATS = ("npy", "asc", "obj", "stl", "png")
 PREFIX = "landing_area"
 #: Hillshade light: azimuth clockwise from north and elevation above the horizon [deg].
 SUN_AZIMUTH = 315.0
 SUN_ELEVATION = 30.0
+#: Peak memory per grid point with every format [bytes]: measured 207 MB for 601 x 601
+#: points and 717 MB for 1201 x 1201 (``/usr/bin/time -f %M python -m
+#: cosim.lunar_terrain --size 30|60 --resolution 0.05``), so about 470 bytes a point.
+BYTES_PER_POINT = 500
 
 
 def build_parser():
     defaults = LandingAreaConfig()
-    parser = argparse.ArgumentParser(
+    parser = cli.ArgumentParser(
         prog="python -m cosim.lunar_terrain",
         description="Generate a lunar landing-area terrain (fBm base, craters, boulders; "
                     "the paper's section 4) and write heightmap, ESRI grid, OBJ/STL mesh "
@@ -51,8 +55,9 @@ def build_parser():
     parser.add_argument("--size-y", type=float, default=None,
                         help="extent along y [m] (default: --size)")
     parser.add_argument("--resolution", type=float, default=0.05, help="grid spacing [m]")
-    parser.add_argument("--seed", type=int, default=1, help="random seed (>= 0)")
-    parser.add_argument("--out", type=Path, required=True, help="output folder")
+    parser.add_argument("--seed", type=cli.seed, default=1,
+                        help=f"random seed, 0 to {cli.MAX_SEED} (default 1)")
+    parser.add_argument("--out", type=cli.folder, required=True, help="output folder")
     parser.add_argument("--hurst", type=float, default=defaults.hurst,
                         help="Hurst exponent of the fBm base, 0 < H < 1")
     parser.add_argument("--sigma", type=float, default=defaults.sigma,
@@ -112,6 +117,13 @@ def config_from_args(args):
         boulder_law=None if args.boulder_law == "none" else args.boulder_law,
         boulder_d_min=args.boulder_min, boulder_d_max=args.boulder_max,
         min_cells=args.min_cells)
+
+
+def check_grid_size(size_x, size_y, resolution):
+    """ValueError if the grid would not fit in the memory (cli.check_memory)."""
+    nx, ny = grid_points(size_x, resolution), grid_points(size_y, resolution)
+    cli.check_memory(nx * ny * BYTES_PER_POINT, f"a grid of {nx} x {ny} points",
+                     "use a coarser --resolution or a smaller --size")
 
 
 def write_hillshade(path, heights, resolution):
@@ -195,6 +207,8 @@ def main(argv=None):
     try:
         config = config_from_args(args)
         size_y = args.size if args.size_y is None else args.size_y
+        check_grid_size(args.size, size_y, args.resolution)
+        cli.writable_folder(args.out)
         area = generate(args.size, size_y, args.resolution, args.seed, config)
         files = write_all(area, args.out, formats, config, args.seed)
     except (ValueError, OSError) as exc:

@@ -6,19 +6,26 @@ run's folder as ``python cosim/run.py`` does, and writes ``DIR/table.md``: peak 
 centroid vertical acceleration and dominant frequency beside the paper's reported values
 (about 0.5 g, 1.5 g and 1.8 g peak at 200 m/h on smooth mare, rough mare and rough
 upland; a dominant frequency of about 0.5 Hz). Nothing is tuned to those values.
+
+The cases are checked before the first one runs. Each case's folder
+``DIR/<surface>_<speed>`` is written whole (cosim.results.staged), a failed case's with
+its time series up to the failure and a summary saying so.
+
+Exit codes: 0 every case done; 1 a case failed, or the environment did (no C compiler,
+a full disk); 2 bad command line or output folder; 130 interrupted (the cases run so far
+are kept and listed in the table).
 """
-import argparse
-import json
 import sys
 import time
+from contextlib import nullcontext
 from pathlib import Path
 
 if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from cosim import master  # noqa: E402
+from cosim import cli, master, results  # noqa: E402
 from cosim.experiment_report import paper_value  # noqa: E402
-from cosim.run import save  # noqa: E402
+from cosim.run import prepare, run_record, save, save_failure  # noqa: E402
 
 #: (surface, speed [m/h]) of the paper's cases, in its order.
 CASES = (("flat", 200.0), ("obstacle_two_side", 200.0), ("obstacle_one_side", 200.0),
@@ -26,29 +33,55 @@ CASES = (("flat", 200.0), ("obstacle_two_side", 200.0), ("obstacle_one_side", 20
          ("rough_mare", 200.0), ("rough_upland", 100.0), ("rough_upland", 200.0))
 
 
-
-def run_cases(out, length=None, seed=1, step=None, cases=CASES, echo=print):
-    """Run ``cases``; returns a list of (surface, speed, summary or error text)."""
-    rows = []
+def paper_cases(length=None, seed=1, step=None, cases=CASES):
+    """The master.Case of each (surface, speed) of ``cases``, checked (ValueError naming
+    the bad value) before any is run."""
+    out = []
     for surface, speed in cases:
         case = master.Case(surface=surface, speed=speed, seed=seed)
         if length is not None:
             case.length = length
         if step is not None:
             case.step = step
-        folder = Path(out) / f"{surface}_{speed:g}"
-        folder.mkdir(parents=True, exist_ok=True)
+        case.parameters(master.soil_codes())
+        out.append(case)
+    return out
+
+
+def run_cases(out, cases, echo=print, flag=None):
+    """Run ``cases`` (master.Case), each into ``out/<surface>_<speed>`` (written whole,
+    cosim.results.staged); returns a list of (surface, speed, summary or error text).
+
+    ``flag`` (cli.InterruptFlag): checked at every step; cli.Interrupted ends the loop
+    and the rows of the cases run so far are returned with it (``exc.rows``).
+    """
+    rows = []
+    for case in cases:
+        folder = Path(out) / f"{case.surface}_{case.speed:g}"
         start = time.perf_counter()
         try:
-            figures = save(master.simulate(case), folder)
-        except master.SimulationFailed as exc:
-            rows.append((surface, speed, str(exc)))
-            echo(f"{surface} at {speed:g} m/h: FAILED: {exc}")
+            results.check_run_folder(folder)
+            with results.staged(folder) as staging:
+                try:
+                    with flag.deferred() if flag is not None else nullcontext():
+                        result = master.simulate(case, progress=flag and flag.check)
+                except master.SimulationFailed as exc:
+                    failure = exc
+                    save_failure(exc.result, staging, run_record(case, "fmi"), exc)
+                else:
+                    failure = None
+                    figures = save(result, staging, run_record(case, "fmi"))
+                    figures["wall_time_s"] = time.perf_counter() - start
+                    results.write_summary(figures, staging / "summary.json")
+        except cli.Interrupted as exc:
+            exc.rows = rows
+            raise
+        if failure is not None:
+            rows.append((case.surface, case.speed, str(failure)))
+            echo(f"{case.surface} at {case.speed:g} m/h: FAILED: {failure}")
             continue
-        figures["wall_time_s"] = time.perf_counter() - start
-        (folder / "summary.json").write_text(json.dumps(figures, indent=2) + "\n")
-        rows.append((surface, speed, figures))
-        echo(f"{surface} at {speed:g} m/h: peak {figures['peak_az_g']:.3g} g, "
+        rows.append((case.surface, case.speed, figures))
+        echo(f"{case.surface} at {case.speed:g} m/h: peak {figures['peak_az_g']:.3g} g, "
              f"RMS {figures['rms_az_g']:.3g} g, {figures['dominant_frequency_hz']:.3g} Hz "
              f"({figures['wall_time_s']:.1f} s)")
     return rows
@@ -78,23 +111,46 @@ def table(rows):
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(prog="python -m cosim.paper_cases",
-                                     description=__doc__.split("\n")[0])
-    parser.add_argument("--out", default="results/paper_cases", help="output folder")
+    parser = cli.ArgumentParser(prog="python -m cosim.paper_cases",
+                                description=__doc__.split("\n")[0])
+    parser.add_argument("--out", type=cli.folder, default=Path("results/paper_cases"),
+                        help="output folder (default results/paper_cases)")
     parser.add_argument("--length", type=float, default=None,
                         help="rough-section length in m (default: the FMU's, 10 m)")
-    parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--seed", type=cli.seed, default=1,
+                        help=f"terrain seed, 0 to {cli.MAX_SEED} (default 1)")
     parser.add_argument("--step", type=float, default=None, help="communication step in s")
     args = parser.parse_args(argv)
-    out = Path(args.out)
+    out = args.out
     try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        print(f"error: output folder {str(out)!r} is not writable: {exc.strerror}", file=sys.stderr)
+        cases = paper_cases(args.length, args.seed, args.step)
+        cli.writable_folder(out)
+        for case in cases:
+            results.check_run_folder(out / f"{case.surface}_{case.speed:g}")
+        prepare("fmi")
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
         return 2
-    rows = run_cases(out, args.length, args.seed, args.step)
+    except RuntimeError as exc:  # building the FMUs (no C compiler ...)
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    flag = cli.InterruptFlag()
+    code = 0
+    try:
+        with flag.installed():
+            rows = run_cases(out, cases, flag=flag)
+    except cli.Interrupted as exc:
+        rows = exc.rows
+        code = cli.EXIT_INTERRUPTED
+        print(f"interrupted: the {len(rows)} cases run before are kept; the table lists them",
+              file=sys.stderr)
+    except OSError as exc:
+        print(f"error: {cli.describe_os_error(exc)}", file=sys.stderr)
+        return 1
     (out / "table.md").write_text(table(rows))
     print(f"table in {out / 'table.md'}")
+    if code:
+        return code
     return 0 if all(not isinstance(f, str) for _, _, f in rows) else 1
 
 

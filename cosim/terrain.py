@@ -23,6 +23,7 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT / "fmus") not in sys.path:
     sys.path.insert(0, str(ROOT / "fmus"))
 
+from cosim import cli  # noqa: E402
 from terrain_profile import psd, synthesis  # noqa: E402
 from terrain_profile.profile import (DEFAULT_LENGTH, DEFAULT_RESOLUTION,  # noqa: E402
                                      DEFAULT_RUN_IN, SURFACES, build_profile)
@@ -181,12 +182,13 @@ def export(out, surface, seed=1, length=DEFAULT_LENGTH, resolution=DEFAULT_RESOL
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(prog="python -m cosim.terrain",
+    parser = cli.ArgumentParser(prog="python -m cosim.terrain",
                                      description=__doc__.split("\n\n")[0])
     parser.add_argument("--surface", type=_surface_code, required=True,
                         help="surface name or code: " + ", ".join(
                             f"{c} {n}" for c, n in SURFACES.items()))
-    parser.add_argument("--seed", type=int, default=1, help="seed of the random phases")
+    parser.add_argument("--seed", type=cli.seed, default=1,
+                        help=f"seed of the random phases, 0 to {cli.MAX_SEED} (default 1)")
     parser.add_argument("--length", type=float, default=DEFAULT_LENGTH, help="section length [m]")
     parser.add_argument("--resolution", type=float, default=DEFAULT_RESOLUTION,
                         help="sample spacing [m]")
@@ -196,15 +198,19 @@ def main(argv=None):
                         help="flat top length [m], 0 = default")
     parser.add_argument("--obstacle-angle", type=float, default=0.0,
                         help="ramp angle [rad], 0 = default")
-    parser.add_argument("--out", type=Path, required=True, help="output folder")
+    parser.add_argument("--out", type=cli.folder, required=True, help="output folder")
     args = parser.parse_args(argv)
     try:
+        cli.writable_folder(args.out)
         profile, paths = export(args.out, args.surface, args.seed, args.length, args.resolution,
                                 args.run_in, args.obstacle_height, args.obstacle_length,
                                 args.obstacle_angle)
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # writing (a full disk ...)
+        print(f"error: {cli.describe_os_error(exc)}", file=sys.stderr)
+        return 1
     print(f"{profile.surface}: RMS of the section {profile.rms * 1e3:.2f} mm, "
           f"dx {profile.dx * 1e3:.4g} mm, x from 0 to {profile.x_end:g} m")
     for path in paths:

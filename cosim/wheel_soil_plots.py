@@ -16,9 +16,9 @@ on a named soil set (default lrv_medium) under the rover's load share
   load;
 - ``comparison.md``: the comparison table of docs/wheel_soil.md (also printed).
 
-Exit codes: 0 done; 2 bad command line (the message says which).
+Exit codes: 0 done; 1 writing failed (a full disk); 2 bad command line or output folder
+(the message says which).
 """
-import argparse
 import sys
 from pathlib import Path
 
@@ -31,6 +31,7 @@ import matplotlib  # noqa: E402
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from cosim import cli  # noqa: E402
 from wheel_soil.bekker import normal_force  # noqa: E402
 from wheel_soil.geometry import VaneWheel  # noqa: E402
 from wheel_soil.performance import (rigid_wheel_performance, steady_model,  # noqa: E402
@@ -148,9 +149,9 @@ def comparison_table(wheel, soil, soil_name):
 
 
 def build_parser():
-    parser = argparse.ArgumentParser(prog="python -m cosim.wheel_soil_plots",
+    parser = cli.ArgumentParser(prog="python -m cosim.wheel_soil_plots",
                                      description=__doc__.split("\n")[0])
-    parser.add_argument("--out", required=True, type=Path, help="output folder")
+    parser.add_argument("--out", required=True, type=cli.folder, help="output folder")
     parser.add_argument("--soil", default="lrv_medium", choices=list(SOIL_SETS),
                         help="named soil set (default lrv_medium)")
     return parser
@@ -158,12 +159,21 @@ def build_parser():
 
 def main(argv=None):
     args = build_parser().parse_args(argv)
+    try:
+        cli.writable_folder(args.out)
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     wheel, soil = default_wheel(), SOIL_SETS[args.soil]
-    args.out.mkdir(parents=True, exist_ok=True)
-    plot_drawbar_pull(wheel, soil, args.soil, args.out / "drawbar_pull_vs_slip.png")
-    plot_thrust_breakdown(wheel, soil, args.soil, args.out / "thrust_breakdown_vs_sinkage.png")
-    table = comparison_table(wheel, soil, args.soil)
-    (args.out / "comparison.md").write_text(table)
+    try:
+        plot_drawbar_pull(wheel, soil, args.soil, args.out / "drawbar_pull_vs_slip.png")
+        plot_thrust_breakdown(wheel, soil, args.soil,
+                              args.out / "thrust_breakdown_vs_sinkage.png")
+        table = comparison_table(wheel, soil, args.soil)
+        (args.out / "comparison.md").write_text(table)
+    except OSError as exc:  # a full disk ...
+        print(f"error: {cli.describe_os_error(exc)}", file=sys.stderr)
+        return 1
     print(table)
     for name in ("drawbar_pull_vs_slip.png", "thrust_breakdown_vs_sinkage.png", "comparison.md"):
         print(f"wrote {args.out / name}")
