@@ -9,11 +9,12 @@ on a named soil set (default lrv_medium) under the rover's load share
   wheel of the same diameter and width without vanes (Bekker sinkage and resistances,
   Janosi-Hanamoto thrust), with Bekker's bulldozing resistance (solid) and without it
   (dashed);
-- ``thrust_breakdown_vs_sinkage.png``: the parts of the vaned wheel's maximum thrust
-  (passive earth pressure, side and bottom shear, bottom friction) against sinkage, a
-  vane under the wheel centre, the normal force being Bekker's at that sinkage; for
-  reference the maximum thrust b l c + W tan(phi) of the plain rigid wheel at the same
-  load;
+- ``thrust_breakdown_vs_sinkage.png``: the parts of the vaned wheel's vane mechanism
+  (passive earth pressure, side and bottom shear, bottom friction) against sinkage,
+  means over a vane pitch, the normal force being Bekker's at that sinkage, with the
+  maximum thrust (the vane mechanism or the soil's capacity shear + N tan(phi), the
+  smaller); for reference the maximum thrust b l c + W tan(phi) of the plain rigid
+  wheel at the same load;
 - ``comparison.md``: the comparison table of docs/wheel_soil.md (also printed).
 
 Exit codes: 0 done; 2 bad command line (the message says which).
@@ -34,7 +35,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 from wheel_soil.bekker import normal_force  # noqa: E402
 from wheel_soil.geometry import VaneWheel  # noqa: E402
 from wheel_soil.performance import (rigid_wheel_performance, steady_model,  # noqa: E402
-                                    vaned_wheel_performance, vaned_wheel_state)
+                                    vaned_wheel_performance)
 from wheel_soil.soils import LUNAR_GRAVITY, SOIL_SETS  # noqa: E402
 from wheel_soil.WheelSoil import GEOMETRY  # noqa: E402
 
@@ -92,24 +93,27 @@ def plot_thrust_breakdown(wheel, soil, soil_name, path):
     model = steady_model(wheel, soil)
     sinkages = [wheel.vane_height * k / 100 for k in range(1, 96)]
     parts = {"passive earth pressure": [], "side and bottom shear": [], "bottom friction": []}
-    rigid = []
+    rigid, limited = [], []
     for z in sinkages:
         load = normal_force(z, soil, wheel.vane_width, wheel.diameter)
-        forces = vaned_wheel_state(model, load, 0.2, 0.0)
-        parts["passive earth pressure"].append(forces.thrust_passive)
-        parts["side and bottom shear"].append(forces.thrust_shear)
-        parts["bottom friction"].append(forces.thrust_friction)
+        mean = vaned_wheel_performance(model, load, 0.2, samples=32)
+        parts["passive earth pressure"].append(mean.passive)
+        parts["side and bottom shear"].append(mean.shear)
+        parts["bottom friction"].append(mean.friction)
+        limited.append(mean.thrust_max)
         rigid.append(rigid_wheel_performance(load, 0.0, soil, wheel.width,
                                              wheel.diameter).thrust_max)
     millimetres = [1e3 * z for z in sinkages]
     fig, ax = plt.subplots(figsize=(7.0, 4.5))
     ax.stackplot(millimetres, *parts.values(), labels=list(parts), alpha=0.8)
+    ax.plot(millimetres, limited, "k-", lw=2,
+            label="maximum thrust: shear + min(passive + friction, N tan(phi))")
     ax.plot(millimetres, rigid, "k--",
             label="plain rigid wheel at the same load: b l c + W tan(phi)")
     ax.set_xlabel("sinkage [mm]")
     ax.set_ylabel("maximum thrust [N]")
-    ax.set_title(f"{soil_name}: parts of the vaned wheel's maximum thrust, vane under the "
-                 "centre", fontsize=9)
+    ax.set_title(f"{soil_name}: parts of the vaned wheel's vane mechanism, means over a "
+                 "vane pitch", fontsize=9)
     ax.legend(fontsize=8, loc="upper left")
     ax.grid(alpha=0.3)
     fig.tight_layout()
@@ -127,8 +131,9 @@ def comparison_table(wheel, soil, soil_name):
     rows += [
         f"| bearing width [mm] | {1e3 * wheel.vane_width:.1f} (vanes) | {1e3 * wheel.width:.1f} |",
         f"| sinkage [mm] | {1e3 * vaned.sinkage:.2f} | {1e3 * rigid.sinkage:.2f} |",
-        f"| maximum thrust [N] | {vaned.thrust_max:.2f} (passive {vaned.passive:.2f}, shear "
-        f"{vaned.shear:.2f}, friction {vaned.friction:.2f}) | {rigid.thrust_max:.2f} |",
+        f"| maximum thrust [N] | {vaned.thrust_max:.2f} (vane mechanism: passive "
+        f"{vaned.passive:.2f}, shear {vaned.shear:.2f}, friction {vaned.friction:.2f}) | "
+        f"{rigid.thrust_max:.2f} |",
         f"| compaction resistance [N] | {vaned.compaction:.2f} | {rigid.compaction:.2f} |",
         f"| bulldozing resistance [N] | {vaned.bulldozing:.2f} | {rigid.bulldozing:.2f} |",
         "", "| slip | vaned DP [N] | rigid DP [N] | vaned DP, no bulldozing [N] | "

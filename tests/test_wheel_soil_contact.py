@@ -32,7 +32,7 @@ def at_slip(m, slip, angle=0.0, sinkage=Z0, speed=V):
 
 
 def peak(forces):
-    return forces.thrust_passive + forces.thrust_shear + forces.thrust_friction
+    return forces.thrust_max
 
 
 def test_no_force_when_lifted():
@@ -78,6 +78,25 @@ def test_thrust_saturates_at_the_coulomb_maximum_for_short_shear_modulus():
     stiff = dataclasses.replace(LRV, K=1e-5)
     f = at_slip(model(stiff), 0.3)
     assert f.thrust == pytest.approx(peak(f), rel=2e-3)
+
+
+def test_maximum_thrust_never_exceeds_the_soil_shear_capacity():
+    """shear + N tan(phi): the soil between the vanes shearing along the tips carries
+    the whole normal load; the vane mechanism may be weaker, never stronger."""
+    rng = random.Random(4)
+    for soil in SOIL_SETS.values():
+        m = model(soil)
+        capped = free = 0
+        for state in random_states(rng, 400):
+            f = m.evaluate(*state)
+            capacity = f.thrust_shear + f.normal_force * math.tan(soil.phi)
+            assert f.thrust_max <= capacity * (1 + 1e-12)
+            assert abs(f.thrust) <= f.thrust_max
+            vanes = f.thrust_passive + f.thrust_shear + f.thrust_friction
+            assert f.thrust_max == pytest.approx(min(vanes, capacity), rel=1e-12)
+            capped += vanes > capacity
+            free += vanes < capacity
+        assert capped and free
 
 
 def test_braking_gives_negative_thrust_bounded_by_the_same_maximum():

@@ -71,16 +71,19 @@ def test_passive_force_hand_value_and_surcharge_as_extra_depth():
     # one wall H = 10 mm, gamma 2470, c 170, q0 5000, Kp 4:
     # 0.5*2470*1e-4*4 + 2*170*0.01*2 + 5000*0.01*4 = 0.494 + 6.8 + 200 = 207.294 N/m
     h, gamma, c, q, kp = 0.01, 2470.0, 170.0, 5000.0, 4.0
-    assert coulomb.passive_force_per_width(h, h * h, gamma, c, q, kp) == pytest.approx(207.294)
+    assert coulomb.passive_force_per_width(h, h * h, h, gamma, c, q, kp) == pytest.approx(207.294)
     # the paper's h0 = q0 / gamma: pressure gamma (z + h0) Kp integrated over [0, H]
     h0 = q / gamma
     frictional = 0.5 * gamma * kp * ((h + h0) ** 2 - h0 ** 2)
-    assert coulomb.passive_force_per_width(h, h * h, gamma, 0.0, q, kp) == pytest.approx(frictional)
+    assert coulomb.passive_force_per_width(h, h * h, h, gamma, 0.0, q, kp) == pytest.approx(frictional)
     # two walls: the sum of the single-wall forces
-    one = coulomb.passive_force_per_width(0.004, 0.004 ** 2, gamma, c, q, kp)
-    two = coulomb.passive_force_per_width(0.006, 0.006 ** 2, gamma, c, q, kp)
-    both = coulomb.passive_force_per_width(0.01, 0.004 ** 2 + 0.006 ** 2, gamma, c, q, kp)
+    one = coulomb.passive_force_per_width(0.004, 0.004 ** 2, 0.004, gamma, c, q, kp)
+    two = coulomb.passive_force_per_width(0.006, 0.006 ** 2, 0.006, gamma, c, q, kp)
+    both = coulomb.passive_force_per_width(0.01, 0.004 ** 2 + 0.006 ** 2, 0.01, gamma, c, q, kp)
     assert both == pytest.approx(one + two)
+    # a wedge loaded over half its surface: half the surcharge force
+    half = coulomb.passive_force_per_width(h, h * h, 0.5 * h, gamma, c, q, kp)
+    assert half == pytest.approx(207.294 - 100.0)
 
 
 def test_no_coulomb_solution_is_an_error_naming_the_angles():

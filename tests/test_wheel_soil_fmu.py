@@ -11,11 +11,13 @@ from cosim.build import ensure_fmu
 from cosim.fmi_host import FmuCallError, FmuInstance
 from wheel_soil.bekker import static_sinkage
 from wheel_soil.contact import ContactForces
+from wheel_soil.geometry import VaneWheel, contact_radius
 from wheel_soil.soils import SOIL_SETS
-from wheel_soil.WheelSoil import OUTPUTS, WheelSoil
+from wheel_soil.WheelSoil import GEOMETRY, OUTPUTS, WheelSoil
 
 FMI_ERROR, FMI_DISCARD = 3, 2
 OUTPUT_NAMES = [name for name, *_ in OUTPUTS]
+WHEEL = VaneWheel(**{field: start for field, start, *_ in GEOMETRY})
 
 
 def test_outputs_are_written_in_the_order_of_the_model_fields():
@@ -170,3 +172,32 @@ def test_bulldozing_is_off_by_default_and_reports_what_is_applied(fmu):
     assert outputs[1]["resistance.bulldozing"] == pytest.approx(24.6, abs=0.05)
     assert outputs[None]["drawbar_pull"] - outputs[1]["drawbar_pull"] == pytest.approx(
         outputs[1]["resistance.bulldozing"], rel=1e-12)
+
+
+def test_thrust_stays_within_the_soil_capacity_at_every_slip(fmu):
+    """Issue 14: at W = 32.7 N on lrv_medium, 200 m/h, the mobilised thrust stays at or
+    below 0.85 W and the drawbar pull below 0.8 W at every slip up to 0.8 and every
+    rotation angle over a vane pitch (before the load was counted once over the vanes,
+    the thrust reached 0.95 W at high slip and its maximum 1.43 W)."""
+    load, speed, pitch = 32.7, 200.0 / 3600.0, 2.0 * math.pi / 12
+    sinkage = static_sinkage(load, SOIL_SETS["lrv_medium"], 0.1225, 0.30)
+    instance = FmuInstance(fmu, "bound")
+    try:
+        instance.initialize({"contact.damping": 0.0})   # steady state: no sinkage rate
+        time = 0.0
+        for slip in [0.05 * k for k in range(17)]:
+            for k in range(24):
+                angle = k * pitch / 24
+                radius = contact_radius(WHEEL, angle, 0.0)[0]
+                instance.set({"wheel.z": radius - sinkage, "wheel.vx": speed,
+                              "wheel.omega": speed / (radius * (1.0 - slip)),
+                              "wheel.angle": angle})
+                instance.step(time, 0.01)
+                time += 0.01
+                normal, thrust, pull = instance.get(["normal_force", "thrust",
+                                                     "drawbar_pull"])
+                assert normal == pytest.approx(load, rel=1e-9)
+                assert thrust <= 0.85 * load, (slip, angle)
+                assert pull < 0.8 * load, (slip, angle)
+    finally:
+        instance.close()

@@ -6,6 +6,7 @@ import random
 
 import pytest
 
+from wheel_soil.bekker import contact_length
 from wheel_soil.geometry import (VaneWheel, check_wheel, contact_radius, engagement,
                                  nearest_vane_offset)
 
@@ -15,11 +16,12 @@ WHEEL = VaneWheel(diameter=0.30, width=0.14, vane_width=0.1225, vane_height=0.02
 R = 0.15
 PITCH = 2 * math.pi / 12
 HALF = 0.004 / 0.30
+LAMBDA = math.tan(math.pi / 4 + math.radians(35.0) / 2)   # Rankine wedge, phi = 35 deg
 
 
 def engaged(angle, clearance, wheel=WHEEL, slope=0.0):
     return engagement(angle, slope, clearance, wheel.radius, wheel.rim_radius, wheel.pitch,
-                      wheel.tip_half_angle)
+                      wheel.tip_half_angle, LAMBDA)
 
 
 def test_contact_radius_is_periodic_with_the_vane_pitch():
@@ -61,19 +63,51 @@ def test_slope_turns_the_vane_pattern_with_the_normal():
 
 def test_one_vane_at_the_bottom_two_when_straddling():
     z = 0.009
-    reach, _, sum_h, sum_h2, max_h, dsum, dsum2, dmax = engaged(0.0, R - z)
+    reach, _, sum_h, sum_h2, max_h, _, dsum, dsum2, dmax, _ = engaged(0.0, R - z)
     assert (reach, sum_h, max_h) == pytest.approx((R, z, z))
     assert (dsum, dsum2, dmax) == pytest.approx((1.0, 2 * z, 1.0))
     low = R * math.cos(PITCH / 2 - HALF)
-    reach, _, sum_h, sum_h2, max_h, dsum, _, _ = engaged(PITCH / 2, low - z)
+    reach, _, sum_h, sum_h2, max_h, _, dsum, _, _, _ = engaged(PITCH / 2, low - z)
     assert reach == pytest.approx(low)
     assert (sum_h, sum_h2, max_h, dsum) == pytest.approx((2 * z, 2 * z * z, z, 2.0))
+
+
+def test_the_rim_load_is_counted_once_over_the_wedges():
+    """The loaded lengths of all the vanes' wedges, lambda sum h_q, never exceed the
+    loaded contact arc l: the surcharge loads add up to at most the rim load."""
+    rng = random.Random(5)
+    for _ in range(2000):
+        angle, slope = rng.uniform(-7.0, 7.0), rng.uniform(-0.5, 0.5)
+        clearance = R - rng.uniform(0.0005, 0.019)
+        reach, _, sum_h, _, _, sum_hq, *_ = engaged(angle, clearance, slope=slope)
+        if reach > clearance:
+            length = contact_length(reach - clearance, R)[0]
+            assert LAMBDA * sum_hq <= length * (1 + 1e-12)
+            assert sum_hq <= sum_h * (1 + 1e-12)
+
+
+def test_surcharge_comes_from_the_loaded_arc_behind_each_vane():
+    z = 0.009
+    # a vane on the normal: nothing of the front arc is behind it, no surcharge
+    assert engaged(0.0, R - z)[5] == 0.0
+    # two vanes straddling the normal: the front one has the loaded arc from PITCH/2 to
+    # the normal behind it, longer than its wedge: fully loaded; the rear one nothing
+    low = R * math.cos(PITCH / 2 - HALF)
+    _, _, sum_h, _, _, sum_hq, _, _, _, dsum_hq = engaged(PITCH / 2, low - z)
+    height = sum_h / 2
+    assert LAMBDA * height < R * PITCH / 2 < contact_length(z, R)[0]
+    assert (sum_hq, dsum_hq) == pytest.approx((height, 1.0))
+    # a vane 0.1 rad ahead of the normal with its wedge longer than the strip behind it
+    strip_case = engaged(-0.1, R * math.cos(0.1 - HALF) - 0.019)
+    strip = R * 0.1
+    assert strip < LAMBDA * 0.019
+    assert strip_case[5] == pytest.approx(strip / LAMBDA)
 
 
 def test_face_height_stops_at_the_rim_once_the_rim_is_below_the_surface():
     short = dataclasses.replace(WHEEL, vane_height=0.005)
     clearance = R - 0.008  # rim at R - 5 mm is 3 mm below the surface
-    _, _, sum_h, _, max_h, dsum, _, dmax = engaged(0.0, clearance, short)
+    _, _, sum_h, _, max_h, _, dsum, _, dmax, _ = engaged(0.0, clearance, short)
     assert max_h == pytest.approx(0.005)  # the whole vane, not the 8 mm depth
     assert dmax == 0.0
     # the face heights are the finite-difference derivative of the engagement too
@@ -83,7 +117,7 @@ def test_face_height_stops_at_the_rim_once_the_rim_is_below_the_surface():
 
 
 def test_no_vane_engaged_above_the_ground():
-    assert engaged(0.1, R + 0.01)[2:] == (0.0,) * 6
+    assert engaged(0.1, R + 0.01)[2:] == (0.0,) * 8
 
 
 def test_rim_bears_when_the_vanes_are_shorter_than_the_polygon_ripple():

@@ -2,7 +2,7 @@
 WheelSoilModel.evaluate in Python: bit-identical results over states that take every
 branch (no contact, contact, the sinkage limit, driving and braking, the slip and
 travel regularisations near rest, the series form of the Janosi mobilisation at zero
-slip, a rising wheel whose damping factor goes negative, steep slopes, bulldozing on and
+slip, the vane mechanism and the soil's capacity governing the maximum thrust, a rising wheel whose damping factor goes negative, steep slopes, bulldozing on and
 off, both soil sets); the FMU carries and loads it; a required but missing library is
 an error that names it."""
 import ctypes
@@ -77,8 +77,12 @@ def test_compiled_evaluation_equals_python_bit_for_bit(soil, bulldozing):
                 seen.add("negative damping factor")
             if abs(reference[16]) < 1e-4:
                 seen.add("zero slip")
+            vanes = reference[19] + reference[21]
+            if vanes > 0.0:
+                seen.add("soil capacity" if reference[22] < reference[20] + vanes
+                         else "vane mechanism")
     assert seen == {"sinkage limit", "no contact", "contact", "negative damping factor",
-                    "zero slip"}
+                    "zero slip", "soil capacity", "vane mechanism"}
 
 
 def test_the_sinkage_limit_message_is_the_same():

@@ -17,7 +17,10 @@ Chain of one evaluation (readme.md, "Equations", gives sources):
 3. Normal force: Bekker rigid-wheel load at sinkage z_s over the vane width b0 and the
    tip diameter D, times the Hunt-Crossley factor (1 + c_d dz_s/dt), never negative;
    dz_s/dt = -v_n + omega dr_c/dangle includes the vane strikes.
-4. Maximum thrust (vane_thrust): passive + shear + friction; slip s with the contact
+4. Maximum thrust (vane_thrust): shear + min(passive + friction, N tan phi), the rim
+   load's surcharge on each vane's wedge from the strip of the loaded arc behind it
+   (geometry.engagement, the load counted once), the soil's shear capacity along the
+   tips the bound (vane_thrust.vane_mechanism_limit); slip s with the contact
    radius as rolling radius; mobilised thrust = sign(r omega - v) F_max J(|s| l / K).
 5. Resistances: Bekker compaction and bulldozing at z_s over b0, opposing the travel
    (kinematics.rolling_direction). Drawbar pull DP = thrust - resistances.
@@ -39,14 +42,15 @@ from wheel_soil.geometry import check_wheel, engagement
 from wheel_soil.kinematics import rolling_direction, slip, thrust_sign
 from wheel_soil.soils import check_soil
 from wheel_soil.vane_thrust import (friction_thrust, passive_thrust, shear_thrust,
-                                    surcharge_pressure)
+                                    surcharge_pressure, vane_mechanism_limit,
+                                    wedge_ratio)
 
 ContactForces = namedtuple("ContactForces", (
     "force_x", "force_z", "torque", "stiffness", "damping",
     "dfx_dz", "dfx_dvx", "dfx_dvz", "dfx_domega", "dfz_dvx", "dfz_domega",
     "dmy_dz", "dmy_dvx", "dmy_dvz", "dmy_domega", "sinkage", "slip",
     "normal_force", "thrust", "thrust_passive", "thrust_shear", "thrust_friction",
-    "resistance_compaction", "resistance_bulldozing", "drawbar_pull", "contact_radius"))
+    "thrust_max", "resistance_compaction", "resistance_bulldozing", "drawbar_pull", "contact_radius"))
 ContactForces.__doc__ = """Soil forces on the wheel, their linearization and breakdown.
 
 force_x, force_z : soil force on the wheel centre, world axes [N]
@@ -63,7 +67,8 @@ sinkage : depth of the lowest vane tip below the ground along its normal [m];
 slip : longitudinal slip [1] (kinematics.slip)
 normal_force : soil reaction along the ground normal [N]
 thrust : mobilised vane thrust along the ground tangent [N]
-thrust_passive, thrust_shear, thrust_friction : parts of the maximum thrust [N]
+thrust_passive, thrust_shear, thrust_friction : parts of the vane mechanism [N]
+thrust_max : maximum (non-slip) thrust, shear + min(passive + friction, N tan phi) [N]
 resistance_compaction, resistance_bulldozing : applied resistances, positive when they
     oppose forward travel [N]
 drawbar_pull : thrust - resistances, along the ground tangent [N]
@@ -73,8 +78,8 @@ contact_radius : rolling contact radius r_c(angle) [m]
 
 #: Force, moment and linearization (the first 15 fields) of a wheel without contact.
 NO_LOAD = (0.0,) * 15
-#: The breakdown from normal_force to drawbar_pull (8 fields) without contact.
-NO_BREAKDOWN = (0.0,) * 8
+#: The breakdown from normal_force to drawbar_pull (9 fields) without contact.
+NO_BREAKDOWN = (0.0,) * 9
 
 
 class SinkageOutOfRange(ArithmeticError):
@@ -125,17 +130,19 @@ class WheelSoilModel:
         self.bulldozing = bulldozing_terms(soil) if include_bulldozing else None
         # plain-float copies for the per-step code
         self._layout = (wheel.radius, wheel.rim_radius, wheel.pitch, wheel.tip_half_angle,
-                        wheel.vane_width, wheel.vane_rows)
+                        wheel.vane_width, wheel.vane_rows, wedge_ratio(soil.phi))
         self._cohesive_passive = 2.0 * soil.c * math.sqrt(self.kp)  # d(P/w)/dH, cohesion
+        self._tan_phi = math.tan(soil.phi)  # d(capacity)/dN
         function = load_compiled(soil_native.LIBRARY, "wheel_soil_evaluate", ctypes.c_int,
                                  native)
         self._native = None
         if function is not None:
             constants = dict(zip(("radius", "rim_radius", "pitch", "tip_half_angle",
-                                  "vane_width", "vane_rows"), self._layout))
+                                  "vane_width", "vane_rows", "wedge_ratio"), self._layout))
             constants.update(damping=damping, v_min=v_min, kp=self.kp,
                              along_ground=self.along_ground,
                              cohesive_passive=self._cohesive_passive,
+                             capacity_ratio=self._tan_phi,
                              **{f: getattr(soil, f) for f in ("n", "kc", "kphi", "c", "K",
                                                               "gamma", "mu_m")})
             self._native = soil_native.NativeEvaluation(function, constants, self.bulldozing)
@@ -196,14 +203,15 @@ class WheelSoilModel:
         if self._native is not None:
             return self._native_evaluate(z, vx, vz, omega, angle, ground_height, slope)
         soil = self.soil
-        radius, rim_radius, pitch, tip_half_angle, b0, rows = self._layout
+        radius, rim_radius, pitch, tip_half_angle, b0, rows, wedge = self._layout
         cos_s, sin_s = math.cos(slope), math.sin(slope)
         clearance = (z - ground_height) * cos_s
         v_normal = vz * cos_s - vx * sin_s
         v_tangent = vx * cos_s + vz * sin_s
-        (contact, contact_rate, sum_h, sum_h2, max_h,
-         dsum_h, dsum_h2, dmax_h) = engagement(angle, slope, clearance, radius, rim_radius,
-                                               pitch, tip_half_angle)
+        (contact, contact_rate, sum_h, sum_h2, max_h, sum_hq,
+         dsum_h, dsum_h2, dmax_h, dsum_hq) = engagement(angle, slope, clearance, radius,
+                                                        rim_radius, pitch, tip_half_angle,
+                                                        wedge)
         rolling = contact * omega
         s, ds_dvt, ds_drolling = slip(rolling, v_tangent, self.v_min)
         sinkage = contact - clearance
@@ -232,18 +240,24 @@ class WheelSoilModel:
         surcharge = surcharge_pressure(normal, b0, length)
         dq_dz = (dn_dz / b0 - surcharge * dl_dz) / length
         kp, along = self.kp, self.along_ground
-        passive = passive_thrust(sum_h, sum_h2, b0, soil, surcharge, kp, along)
+        passive = passive_thrust(sum_h, sum_h2, sum_hq, b0, soil, surcharge, kp, along)
         dpassive_dz = b0 * along * (0.5 * soil.gamma * kp * dsum_h2
-                                    + (self._cohesive_passive + surcharge * kp) * dsum_h
-                                    + kp * sum_h * dq_dz)
+                                    + self._cohesive_passive * dsum_h
+                                    + surcharge * kp * dsum_hq + kp * sum_hq * dq_dz)
         shear = shear_thrust(soil.c, b0, rows, max_h, length)
         dshear_dz = soil.c * (dl_dz * (b0 + 2.0 * rows * max_h)
                               + 2.0 * rows * length * dmax_h)
         friction = friction_thrust(soil.mu_m, normal)
-        peak = passive + shear + friction
-        dpeak_dz = dpassive_dz + dshear_dz + soil.mu_m * dn_dz
-        # at fixed sinkage the peak follows N through the surcharge and the friction
-        dpeak_dn = along * kp * sum_h / length + soil.mu_m
+        peak, capped = vane_mechanism_limit(passive, friction, shear, normal,
+                                             self._tan_phi)
+        if capped:
+            # the soil's capacity: shear + N tan(phi)
+            dpeak_dz = dshear_dz + self._tan_phi * dn_dz
+            dpeak_dn = self._tan_phi
+        else:
+            dpeak_dz = dshear_dz + (dpassive_dz + soil.mu_m * dn_dz)
+            # at fixed sinkage the peak follows N through the surcharge and the friction
+            dpeak_dn = along * kp * sum_hq / length + soil.mu_m
         # mobilised thrust
         sign = thrust_sign(rolling, v_tangent)
         mobilised, dj_dx = janosi_mobilisation(abs(s) * length / soil.K)
@@ -285,5 +299,5 @@ class WheelSoilModel:
             pull * cos_s - normal * sin_s, pull * sin_s + normal * cos_s, -thrust * contact,
             stiffness, damping, dfx_dz, dfx_dvx, dfx_dvz, dfx_dw, dfz_dvx, dfz_dw,
             dmy_dz, dmy_dvx, dmy_dvz, dmy_dw, sinkage, s, normal, thrust, passive, shear,
-            friction, direction * compaction,
+            friction, peak, direction * compaction,
             direction * bulldozing, pull, contact)

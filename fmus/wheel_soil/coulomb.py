@@ -64,13 +64,16 @@ def passive_coefficient(phi, delta, theta):
             / (math.cos(theta) ** 2 * math.cos(theta - delta) * (1.0 - math.sqrt(ratio)) ** 2))
 
 
-def passive_force_per_width(sum_h, sum_h2, gamma, c, surcharge, kp):
+def passive_force_per_width(sum_h, sum_h2, sum_hq, gamma, c, surcharge, kp):
     """Passive force per unit width on walls of heights H_k with cohesion and surcharge.
 
-    One wall: P / w = gamma H^2 Kp / 2 + 2 c H sqrt(Kp) + q H Kp [2]_ [3]_. The surcharge q
+    One wall: P / w = gamma H^2 Kp / 2 + 2 c H sqrt(Kp) + q h_q Kp [2]_ [3]_. The surcharge q
     is the paper's h0 = q0 / gamma added to the depth of the vane (eq. 7): integrating
-    gamma (z + h0) Kp over the wall from 0 to H gives the first and last terms. Several
-    walls (the engaged vanes): the sum over k, which needs only sum H_k and sum H_k^2.
+    gamma (z + h0) Kp over the wall from 0 to H gives the first and last terms with
+    h_q = H, the wall with its whole wedge loaded; a wedge loaded over a fraction
+    h_q / H of its surface gets that fraction of the surcharge force (h_q from
+    geometry.engagement). Several walls (the engaged vanes): the sum over k, which
+    needs only sum H_k, sum H_k^2 and sum h_q,k.
 
     Parameters
     ----------
@@ -78,12 +81,14 @@ def passive_force_per_width(sum_h, sum_h2, gamma, c, surcharge, kp):
         Sum of the wall heights H_k below the surface [m] (H for one wall).
     sum_h2 : float
         Sum of H_k^2 [m^2] (H^2 for one wall).
+    sum_hq : float
+        Sum of the surcharged heights h_q,k <= H_k [m].
     gamma : float
         Unit weight of the soil [N/m^3].
     c : float
         Cohesion [Pa].
     surcharge : float
-        Uniform surcharge q0 on the soil surface [Pa].
+        Uniform surcharge q0 on the loaded soil surface [Pa].
     kp : float
         Passive coefficient [1].
 
@@ -92,7 +97,8 @@ def passive_force_per_width(sum_h, sum_h2, gamma, c, surcharge, kp):
     float
         Passive force per unit width [N/m], inclined at delta to the face normal.
     """
-    return 0.5 * gamma * kp * sum_h2 + (2.0 * c * math.sqrt(kp) + surcharge * kp) * sum_h
+    return (0.5 * gamma * kp * sum_h2 + 2.0 * c * math.sqrt(kp) * sum_h
+            + surcharge * kp * sum_hq)
 
 
 def along_ground_factor(theta, delta):

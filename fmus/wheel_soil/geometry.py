@@ -1,5 +1,5 @@
 """Geometry of the semistep walking wheel: vane tips on the tip circle, contact radius,
-and the vanes engaged in the soil.
+the vanes engaged in the soil and the strips of the loaded contact behind them.
 
 Side view (x forward, z up). The vanes stand on the internal collar rim of radius
 ``R - h_v`` and reach the tip circle of radius ``R = D/2`` (paper section 2.1: the outer
@@ -16,6 +16,8 @@ front towards the rear; the ground normal of a patch with slope angle ``s`` poin
 """
 import math
 from dataclasses import dataclass
+
+from wheel_soil.bekker import contact_length
 
 
 @dataclass(frozen=True)
@@ -154,8 +156,10 @@ def nearest_vane_offset(angle, slope, pitch):
     return offset - pitch if offset >= 0.5 * pitch else offset
 
 
-def engagement(angle, slope, clearance, radius, rim_radius, pitch, tip_half_angle):
-    """Contact radius and the vane faces engaged in the soil, in one pass over the vanes.
+def engagement(angle, slope, clearance, radius, rim_radius, pitch, tip_half_angle,
+               wedge_ratio):
+    """Contact radius, the vane faces engaged in the soil and the share of the rim load
+    each one's passive wedge carries, in one pass over the vanes.
 
     Contact radius: r_c = max(R cos(max(0, |delta_0| - tau/2)), R - h_v), the farthest
     reach of the wheel along the ground normal: the vane tip nearest to the normal (its
@@ -171,9 +175,21 @@ def engagement(angle, slope, clearance, radius, rim_radius, pitch, tip_half_angl
     the surface (or the root, once the rim is below the surface) and the tip,
     H = tip depth - max(0, root depth), along the ground normal.
 
+    Surcharged heights (the rim load counted once, readme.md "Equations"): the rim load
+    rests on the front contact arc, the angles [0, theta_f] ahead of the normal,
+    theta_f = l / R with l = R arccos(1 - z/R) (bekker.contact_length). A driven vane
+    pushes the soil behind it; its passive wedge reaches back lambda H along the surface
+    (``wedge_ratio`` lambda) and is loaded only by the strip of the loaded arc between
+    it and the vane one pitch behind, of length s = R (min(delta, theta_f) -
+    max(delta - pitch, 0)) (zero behind the normal). The strips do not overlap, so the
+    loads on all wedges add up to at most the rim load. The surcharge q0 then acts on
+    vane k over the height h_q = min(H, s / lambda) (q0 H Kp over the part of the wedge
+    that is loaded: q0 b0 min(lambda H, s) times Kp H / (lambda H)).
+
     With the sinkage z = r_c - d, a face whose root is above the surface deepens with z
-    (dH/dz = 1); one whose root is below does not (dH/dz = 0). The derivatives returned
-    are those, for the linearization of the contact force.
+    (dH/dz = 1); one whose root is below does not (dH/dz = 0); a strip that ends at the
+    edge of the loaded arc grows with it (ds/dz = dl/dz). The derivatives returned are
+    those, for the linearization of the contact force.
 
     Parameters
     ----------
@@ -192,6 +208,9 @@ def engagement(angle, slope, clearance, radius, rim_radius, pitch, tip_half_angl
         Vane pitch 2 pi / N [rad].
     tip_half_angle : float
         Half the angle tau of a vane tip arc [rad].
+    wedge_ratio : float
+        Surface length of a passive wedge per unit face height lambda [1], > 0
+        (vane_thrust.wedge_ratio).
 
     Returns
     -------
@@ -205,9 +224,11 @@ def engagement(angle, slope, clearance, radius, rim_radius, pitch, tip_half_angl
         Sum of H_k^2 [m^2].
     max_h : float
         Largest H_k [m] (0 when no vane is engaged).
-    dsum_h, dsum_h2, dmax_h : float
+    sum_hq : float
+        Sum of the surcharged heights h_q,k [m].
+    dsum_h, dsum_h2, dmax_h, dsum_hq : float
         Their derivatives with respect to the sinkage at fixed angle and slope
-        [1, m, 1].
+        [1, m, 1, 1].
     """
     first = nearest_vane_offset(angle, slope, pitch)
     excess = abs(first) - tip_half_angle
@@ -219,14 +240,16 @@ def engagement(angle, slope, clearance, radius, rim_radius, pitch, tip_half_angl
         reach, rate = radius, 0.0
     if reach <= rim_radius:
         reach, rate = rim_radius, 0.0
-    sum_h = sum_h2 = max_h = dsum_h = dsum_h2 = dmax_h = 0.0
-    if clearance >= radius:
-        return reach, rate, sum_h, sum_h2, max_h, dsum_h, dsum_h2, dmax_h
+    sum_h = sum_h2 = max_h = sum_hq = dsum_h = dsum_h2 = dmax_h = dsum_hq = 0.0
+    if clearance >= radius or reach <= clearance:
+        return reach, rate, sum_h, sum_h2, max_h, sum_hq, dsum_h, dsum_h2, dmax_h, dsum_hq
     # (conditional expressions instead of max(), and no trials of dry vanes: this runs
     # every communication step)
     ratio = clearance / radius
     limit = (math.acos(ratio) if ratio > -1.0 else math.pi) + tip_half_angle
     rim_wet = rim_radius > clearance
+    length, dl_dz = contact_length(reach - clearance, radius)
+    loaded = length / radius
     for k in range(math.ceil((-limit - first) / pitch), math.floor((limit - first) / pitch) + 1):
         offset = first + k * pitch
         arc = abs(offset) - tip_half_angle
@@ -244,7 +267,18 @@ def engagement(angle, slope, clearance, radius, rim_radius, pitch, tip_half_angl
         dsum_h2 += 2.0 * height * growth
         if height > max_h:
             max_h, dmax_h = height, growth
-    return reach, rate, sum_h, sum_h2, max_h, dsum_h, dsum_h2, dmax_h
+        behind = offset - pitch
+        strip = radius * ((offset if offset < loaded else loaded)
+                          - (behind if behind > 0.0 else 0.0))
+        if strip > 0.0:
+            if strip < wedge_ratio * height:
+                sum_hq += strip / wedge_ratio
+                if offset >= loaded:
+                    dsum_hq += dl_dz / wedge_ratio
+            else:
+                sum_hq += height
+                dsum_hq += growth
+    return reach, rate, sum_h, sum_h2, max_h, sum_hq, dsum_h, dsum_h2, dmax_h, dsum_hq
 
 
 def contact_radius(wheel, angle, slope):
@@ -265,6 +299,7 @@ def contact_radius(wheel, angle, slope):
     rate : float
         d r_c / d angle [m/rad].
     """
-    # with the clearance equal to the tip radius no vane is below the surface
+    # with the clearance equal to the tip radius no vane is below the surface (and the
+    # wedge ratio does not enter)
     return engagement(angle, slope, wheel.radius, wheel.radius, wheel.rim_radius,
-                      wheel.pitch, wheel.tip_half_angle)[:2]
+                      wheel.pitch, wheel.tip_half_angle, 1.0)[:2]

@@ -137,7 +137,7 @@ def vaned_wheel_performance(model, load, slip, samples=64):
     pulls = [f.drawbar_pull for f in states]
     return VanedPerformance(
         states[0].sinkage,
-        mean("thrust_passive") + mean("thrust_shear") + mean("thrust_friction"),
+        mean("thrust_max"),
         mean("thrust"), mean("resistance_compaction"), mean("resistance_bulldozing"),
         mean("drawbar_pull"), min(pulls), max(pulls), mean("thrust_passive"),
         mean("thrust_shear"), mean("thrust_friction"))

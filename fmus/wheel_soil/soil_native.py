@@ -15,11 +15,12 @@ from pathlib import Path
 LIBRARY = Path(__file__).with_name("wheel_soil_core.so")
 #: Fields of the C struct Core, in order (all doubles but ``bulldozing``).
 CORE_FIELDS = ("radius", "rim_radius", "pitch", "tip_half_angle", "vane_width", "vane_rows",
-               "damping", "v_min", "kp", "along_ground", "cohesive_passive",
+               "wedge_ratio", "damping", "v_min", "kp", "along_ground", "cohesive_passive",
+               "capacity_ratio",
                "n", "kc", "kphi", "c", "K", "gamma", "mu_m")
 BULLDOZING_FIELDS = ("tan_phi", "cohesive", "frictional", "l0_ratio", "end_gamma", "end_c")
 #: Number of results: the fields of ContactForces.
-OUT_SIZE = 26
+OUT_SIZE = 27
 
 
 class Core(ctypes.Structure):
@@ -56,13 +57,13 @@ class NativeEvaluation:
         self._function = function
 
     def evaluate(self, state):
-        """The 26 results for state (z, vx, vz, omega, angle, ground height, slope).
+        """The 27 results for state (z, vx, vz, omega, angle, ground height, slope).
 
         Returns
         -------
         status : int
             0, or 1 when the sinkage reaches the wheel radius.
-        out : list of 26 floats
+        out : list of 27 floats
             The fields of ContactForces (with status 1, only the sinkage, index 15).
         """
         self._state[:] = state

@@ -15,14 +15,14 @@
 /* Mirrors wheel_soil.soil_native.Core (ctypes): the plain-float copies that
  * WheelSoilModel keeps for its per-step code. */
 typedef struct {
-    double radius, rim_radius, pitch, tip_half_angle, vane_width, vane_rows;
-    double damping, v_min, kp, along_ground, cohesive_passive;
+    double radius, rim_radius, pitch, tip_half_angle, vane_width, vane_rows, wedge_ratio;
+    double damping, v_min, kp, along_ground, cohesive_passive, capacity_ratio;
     double n, kc, kphi, c, K, gamma, mu_m;
     long bulldozing;   /* 1: the six bulldozing terms below are used */
     double tan_phi, cohesive, frictional, l0_ratio, end_gamma, end_c;
 } Core;
 
-enum { OUT_SIZE = 26 };
+enum { OUT_SIZE = 27 };
 
 /* Python's float modulo (the result takes the sign of the divisor) */
 static double py_mod(double x, double y) {
@@ -35,11 +35,18 @@ static double py_mod(double x, double y) {
     return mod;
 }
 
-/* geometry.engagement: writes reach, rate, sum_h, sum_h2, max_h, dsum_h, dsum_h2, dmax_h */
+/* bekker.contact_length: returns l, writes dl/dz */
+static double contact_length(double sinkage, double radius, double* dl_dz) {
+    *dl_dz = radius / sqrt(sinkage * (2.0 * radius - sinkage));
+    return 2.0 * radius * asin(sqrt(0.5 * sinkage / radius));
+}
+
+/* geometry.engagement: writes reach, rate, sum_h, sum_h2, max_h, sum_hq, dsum_h, dsum_h2,
+ * dmax_h, dsum_hq */
 static void engagement(const Core* p, double angle, double slope, double clearance,
                        double* e) {
     double radius = p->radius, rim_radius = p->rim_radius, pitch = p->pitch;
-    double tip_half_angle = p->tip_half_angle;
+    double tip_half_angle = p->tip_half_angle, wedge_ratio = p->wedge_ratio;
     double offset0 = py_mod(-angle - slope, pitch);               /* nearest_vane_offset */
     double first = offset0 >= 0.5 * pitch ? offset0 - pitch : offset0;
     double excess = fabs(first) - tip_half_angle;
@@ -55,11 +62,15 @@ static void engagement(const Core* p, double angle, double slope, double clearan
         reach = rim_radius;
         rate = 0.0;
     }
-    double sum_h = 0.0, sum_h2 = 0.0, max_h = 0.0, dsum_h = 0.0, dsum_h2 = 0.0, dmax_h = 0.0;
-    if (clearance < radius) {
+    double sum_h = 0.0, sum_h2 = 0.0, max_h = 0.0, sum_hq = 0.0;
+    double dsum_h = 0.0, dsum_h2 = 0.0, dmax_h = 0.0, dsum_hq = 0.0;
+    if (clearance < radius && reach > clearance) {
         double ratio = clearance / radius;
         double limit = (ratio > -1.0 ? acos(ratio) : M_PI) + tip_half_angle;
         int rim_wet = rim_radius > clearance;
+        double dl_dz;
+        double length = contact_length(reach - clearance, radius, &dl_dz);
+        double loaded = length / radius;
         long k_first = (long)ceil((-limit - first) / pitch);
         long k_last = (long)floor((limit - first) / pitch);
         for (long k = k_first; k <= k_last; ++k) {
@@ -84,10 +95,22 @@ static void engagement(const Core* p, double angle, double slope, double clearan
                 max_h = height;
                 dmax_h = growth;
             }
+            double behind = offset - pitch;
+            double strip = radius * ((offset < loaded ? offset : loaded)
+                                     - (behind > 0.0 ? behind : 0.0));
+            if (strip > 0.0) {
+                if (strip < wedge_ratio * height) {
+                    sum_hq += strip / wedge_ratio;
+                    if (offset >= loaded) dsum_hq += dl_dz / wedge_ratio;
+                } else {
+                    sum_hq += height;
+                    dsum_hq += growth;
+                }
+            }
         }
     }
-    e[0] = reach; e[1] = rate; e[2] = sum_h; e[3] = sum_h2; e[4] = max_h;
-    e[5] = dsum_h; e[6] = dsum_h2; e[7] = dmax_h;
+    e[0] = reach; e[1] = rate; e[2] = sum_h; e[3] = sum_h2; e[4] = max_h; e[5] = sum_hq;
+    e[6] = dsum_h; e[7] = dsum_h2; e[8] = dmax_h; e[9] = dsum_hq;
 }
 
 /* kinematics.slip: returns s, writes ds/dv_ground and ds/drolling */
@@ -126,7 +149,7 @@ static double janosi(double x, double* dj_dx) {
 }
 
 /*
- * One evaluation: state = z, vx, vz, omega, angle, ground height, slope. out: the 26
+ * One evaluation: state = z, vx, vz, omega, angle, ground height, slope. out: the 27
  * fields of ContactForces in their order. Returns 0, or 1 when the sinkage reaches the
  * wheel radius (out[15] holds the sinkage; the caller raises SinkageOutOfRange).
  */
@@ -138,10 +161,10 @@ int wheel_soil_evaluate(const Core* p, const double* state, double* out) {
     double clearance = (z - ground_height) * cos_s;
     double v_normal = vz * cos_s - vx * sin_s;
     double v_tangent = vx * cos_s + vz * sin_s;
-    double e[8];
+    double e[10];
     engagement(p, angle, slope, clearance, e);
     double contact = e[0], contact_rate = e[1], sum_h = e[2], sum_h2 = e[3], max_h = e[4];
-    double dsum_h = e[5], dsum_h2 = e[6], dmax_h = e[7];
+    double sum_hq = e[5], dsum_h = e[6], dsum_h2 = e[7], dmax_h = e[8], dsum_hq = e[9];
     double rolling = contact * omega;
     double ds_dvt, ds_drolling;
     double s = slip(rolling, v_tangent, p->v_min, &ds_dvt, &ds_drolling);
@@ -149,7 +172,7 @@ int wheel_soil_evaluate(const Core* p, const double* state, double* out) {
     for (int i = 0; i < OUT_SIZE; ++i) out[i] = 0.0;
     out[15] = sinkage;
     out[16] = s;
-    out[25] = contact;
+    out[26] = contact;
     if (sinkage <= 0.0) return 0;
     if (sinkage >= radius) return 1;
     double diameter = 2.0 * radius;
@@ -166,22 +189,30 @@ int wheel_soil_evaluate(const Core* p, const double* state, double* out) {
     } else {
         normal = dn_dz = dn_dvn = dn_dw = 0.0;
     }
-    double length = 2.0 * radius * asin(sqrt(0.5 * sinkage / radius));  /* contact_length */
-    double dl_dz = radius / sqrt(sinkage * (2.0 * radius - sinkage));
+    double dl_dz;
+    double length = contact_length(sinkage, radius, &dl_dz);
     double surcharge = normal / (b0 * length);
     double dq_dz = (dn_dz / b0 - surcharge * dl_dz) / length;
     double kp = p->kp, along = p->along_ground;
-    double passive = b0 * along * (0.5 * p->gamma * kp * sum_h2
-                                   + (2.0 * p->c * sqrt(kp) + surcharge * kp) * sum_h);
+    double passive = b0 * along * (0.5 * p->gamma * kp * sum_h2 + 2.0 * p->c * sqrt(kp) * sum_h
+                                   + surcharge * kp * sum_hq);
     double dpassive_dz = b0 * along * (0.5 * p->gamma * kp * dsum_h2
-                                       + (p->cohesive_passive + surcharge * kp) * dsum_h
-                                       + kp * sum_h * dq_dz);
+                                       + p->cohesive_passive * dsum_h
+                                       + surcharge * kp * dsum_hq + kp * sum_hq * dq_dz);
     double shear = p->c * length * (b0 + 2.0 * rows * max_h);
     double dshear_dz = p->c * (dl_dz * (b0 + 2.0 * rows * max_h) + 2.0 * rows * length * dmax_h);
     double friction = p->mu_m * normal;
-    double peak = passive + shear + friction;
-    double dpeak_dz = dpassive_dz + dshear_dz + p->mu_m * dn_dz;
-    double dpeak_dn = along * kp * sum_h / length + p->mu_m;
+    double frictional = normal * p->capacity_ratio;                       /* vane_mechanism_limit */
+    double peak, dpeak_dz, dpeak_dn;
+    if (passive + friction < frictional) {
+        peak = shear + (passive + friction);
+        dpeak_dz = dshear_dz + (dpassive_dz + p->mu_m * dn_dz);
+        dpeak_dn = along * kp * sum_hq / length + p->mu_m;
+    } else {
+        peak = shear + frictional;
+        dpeak_dz = dshear_dz + p->capacity_ratio * dn_dz;
+        dpeak_dn = p->capacity_ratio;
+    }
     double sign = copysign(1.0, rolling - v_tangent);                     /* thrust_sign */
     double dj_dx;
     double mobilised = janosi(fabs(s) * length / p->K, &dj_dx);
@@ -244,8 +275,9 @@ int wheel_soil_evaluate(const Core* p, const double* state, double* out) {
     out[19] = passive;
     out[20] = shear;
     out[21] = friction;
-    out[22] = direction * compaction;
-    out[23] = direction * bulldozing;
-    out[24] = pull;
+    out[22] = peak;
+    out[23] = direction * compaction;
+    out[24] = direction * bulldozing;
+    out[25] = pull;
     return 0;
 }
