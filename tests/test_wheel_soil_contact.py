@@ -206,6 +206,18 @@ def test_linearization_equals_finite_differences():
                         (output, state)
 
 
+def test_linearization_of_the_chevron_wheel_equals_finite_differences():
+    rng = random.Random(12)
+    chevron = dataclasses.replace(WHEEL, vane_sweep=math.radians(30.0), row_phase=0.1)
+    m = WheelSoilModel(chevron, LRV, 5.0, 0.01)
+    for state in random_states(rng, 100):
+        f = m.evaluate(*state)
+        for output, field, index, sign in LINEARIZATION:
+            numeric = sign * central_difference(m, state, index, field)
+            assert getattr(f, output) == pytest.approx(numeric, rel=1e-4, abs=1e-3), \
+                (output, state)
+
+
 def test_tangential_linearization_at_the_working_point():
     """Driving at 200 m/h on level ground at 7.7 % slip under the static load: the
     derivatives have the signs of a stable contact (more speed or less spin, less

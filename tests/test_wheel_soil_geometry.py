@@ -8,7 +8,7 @@ import pytest
 
 from wheel_soil.bekker import contact_length
 from wheel_soil.geometry import (VaneWheel, check_wheel, contact_radius, engagement,
-                                 nearest_vane_offset)
+                                 nearest_vane_offset, tread)
 
 WHEEL = VaneWheel(diameter=0.30, width=0.14, vane_width=0.1225, vane_height=0.02,
                   vane_count=12, vane_rows=2, vane_angle=math.radians(15.0),
@@ -21,7 +21,7 @@ LAMBDA = math.tan(math.pi / 4 + math.radians(35.0) / 2)   # Rankine wedge, phi =
 
 def engaged(angle, clearance, wheel=WHEEL, slope=0.0):
     return engagement(angle, slope, clearance, wheel.radius, wheel.rim_radius, wheel.pitch,
-                      wheel.tip_half_angle, LAMBDA)
+                      tread(wheel), LAMBDA)
 
 
 def test_contact_radius_is_periodic_with_the_vane_pitch():
@@ -116,6 +116,82 @@ def test_face_height_stops_at_the_rim_once_the_rim_is_below_the_surface():
     assert (up[2] - sum_h) / h == pytest.approx(dsum, abs=1e-6)
 
 
+CHEVRON = dataclasses.replace(WHEEL, vane_sweep=math.radians(30.0))
+SWEPT = 0.1225 / 2 * math.tan(math.radians(30.0)) / R      # Delta, one row
+
+
+def straight_contact_radius(angle, slope=0.0, wheel=WHEEL):
+    """The straight-vane formula, written out independently of geometry.py."""
+    offset = (-angle - slope) % PITCH
+    offset = offset - PITCH if offset >= PITCH / 2 else offset
+    return max(R * math.cos(max(0.0, abs(offset) - HALF)), wheel.rim_radius)
+
+
+def test_chevron_without_sweep_is_the_straight_wheel():
+    rng = random.Random(8)
+    straight = dataclasses.replace(WHEEL, vane_sweep=0.0, row_phase=0.0)
+    assert tread(straight) == ((0.0, HALF, 1.0),)
+    for _ in range(300):
+        angle, slope = rng.uniform(-7.0, 7.0), rng.uniform(-0.5, 0.5)
+        assert contact_radius(straight, angle, slope)[0] == straight_contact_radius(angle, slope)
+        clearance = R - rng.uniform(0.001, 0.019)
+        assert engaged(angle, clearance, straight, slope) == engaged(angle, clearance, WHEEL,
+                                                                     slope)
+    # the limit of a vanishing sweep, not only the special case
+    tiny = dataclasses.replace(WHEEL, vane_sweep=1e-9)
+    for angle in (0.0, 0.1, PITCH / 2, -0.3):
+        assert contact_radius(tiny, angle, 0.0)[0] == pytest.approx(
+            straight_contact_radius(angle), abs=1e-10)
+        assert engaged(angle, R - 0.009, tiny)[2:] == pytest.approx(
+            engaged(angle, R - 0.009)[2:], abs=1e-10)
+
+
+def test_chevron_contact_radius_is_periodic_and_continuous():
+    for wheel in (CHEVRON, dataclasses.replace(CHEVRON, row_phase=0.4 * PITCH)):
+        angles = [k * PITCH / 2000 for k in range(4001)]
+        radii = [contact_radius(wheel, a, 0.0)[0] for a in angles]
+        assert radii[:2001] == pytest.approx(radii[2000:], abs=1e-13)      # periodic
+        steps = [abs(b - a) for a, b in zip(radii, radii[1:])]
+        # continuous: no step larger than the slope R sin(pitch/2) times the grid step
+        assert max(steps) < R * math.sin(PITCH / 2) * PITCH / 2000 * 1.01
+
+
+def test_chevron_sweep_spreads_the_tip_and_shrinks_the_ripple():
+    angles = [k * PITCH / 1000 for k in range(1001)]
+    radii = [contact_radius(CHEVRON, a, 0.0)[0] for a in angles]
+    # mirror rows: one tip arc of Delta + tau; lowest with the arcs straddling the normal
+    lowest = contact_radius(CHEVRON, -PITCH / 2 - SWEPT / 2, 0.0)[0]
+    assert lowest == pytest.approx(R * math.cos(PITCH / 2 - HALF - SWEPT / 2), rel=1e-12)
+    assert min(radii) >= lowest
+    assert R - lowest == pytest.approx(1.27e-3, rel=0.01)                 # was 4.61 mm
+    # on the tip for an angle Delta + tau of every pitch
+    assert sum(r == R for r in radii) / 1000 == pytest.approx((SWEPT + 2 * HALF) / PITCH,
+                                                              abs=2e-3)
+    # rows half a pitch apart fill the gaps: the ripple of a straight wheel of 2N vanes
+    staggered = dataclasses.replace(CHEVRON, row_phase=PITCH / 2)
+    low = contact_radius(staggered, -PITCH / 4 - SWEPT / 2, 0.0)[0]
+    assert low == pytest.approx(R * math.cos(max(0.0, PITCH / 4 - HALF - SWEPT / 2)),
+                                rel=1e-12)
+    assert min(contact_radius(staggered, a, 0.0)[0] for a in angles) >= low
+    # a sweep whose arcs cover the pitch leaves no ripple
+    covering = dataclasses.replace(WHEEL, vane_sweep=math.radians(55.0))
+    assert {contact_radius(covering, a, 0.0)[0] for a in angles} == {R}
+
+
+def test_chevron_face_sums_are_width_weighted():
+    """A vane on the normal: every element of a straight vane is at the full sinkage;
+    swept, the elements lie at angles up to Delta from it and are shallower."""
+    z = 0.009
+    straight = engaged(0.0, R - z)
+    # the element nearest the normal reaches R: put the first element's arc on it
+    swept = engaged(-tread(CHEVRON)[0][0], R - z, CHEVRON)
+    assert swept[0] == R
+    assert swept[4] == pytest.approx(z)          # the deepest element at the sinkage
+    assert 0.0 < swept[2] < straight[2] == pytest.approx(z)
+    weights = [w for _, _, w in tread(CHEVRON)]
+    assert len(weights) == 8 and sum(weights) == pytest.approx(1.0)
+
+
 def test_no_vane_engaged_above_the_ground():
     assert engaged(0.1, R + 0.01)[2:] == (0.0,) * 8
 
@@ -134,6 +210,8 @@ def test_rim_bears_when_the_vanes_are_shorter_than_the_polygon_ripple():
     ({"vane_count": 0}, "vane.count = 0"),
     ({"vane_count": 250}, "vane.count = 250"),
     ({"vane_thickness": -0.001}, "vane.thickness = -0.001 m"),
+    ({"vane_sweep": -0.1}, "vane.sweep = -0.1 rad"),
+    ({"vane_sweep": 1.6}, "vane.sweep = 1.6 rad"),
     ({"vane_angle": 2.0}, "vane.angle = 2 rad"),
     ({"width": math.nan}, "wheel.width = nan"),
 ])

@@ -6,6 +6,7 @@ slip, the vane mechanism and the soil's capacity governing the maximum thrust, a
 off, both soil sets); the FMU carries and loads it; a required but missing library is
 an error that names it."""
 import ctypes
+import dataclasses
 import math
 import random
 import zipfile
@@ -20,8 +21,9 @@ from wheel_soil.geometry import VaneWheel
 from wheel_soil.soils import SOIL_SETS
 from wheel_soil.WheelSoil import GEOMETRY
 
-#: The FMU's default wheel.
+#: The FMU's default wheel (chevron, mirror rows), and straight vanes in staggered rows.
 WHEEL = VaneWheel(**{field: start for field, start, *_ in GEOMETRY})
+STAGGERED = dataclasses.replace(WHEEL, vane_sweep=0.0, row_phase=0.2)
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -58,9 +60,10 @@ def evaluate(model, state):
 
 @pytest.mark.parametrize("soil", sorted(SOIL_SETS))
 @pytest.mark.parametrize("bulldozing", (False, True))
-def test_compiled_evaluation_equals_python_bit_for_bit(soil, bulldozing):
-    compiled = WheelSoilModel(WHEEL, SOIL_SETS[soil], 5.0, 0.01, bulldozing, native=True)
-    python = WheelSoilModel(WHEEL, SOIL_SETS[soil], 5.0, 0.01, bulldozing, native=False)
+@pytest.mark.parametrize("wheel", (WHEEL, STAGGERED), ids=("chevron", "staggered"))
+def test_compiled_evaluation_equals_python_bit_for_bit(soil, bulldozing, wheel):
+    compiled = WheelSoilModel(wheel, SOIL_SETS[soil], 5.0, 0.01, bulldozing, native=True)
+    python = WheelSoilModel(wheel, SOIL_SETS[soil], 5.0, 0.01, bulldozing, native=False)
     assert compiled.native and not python.native
     rng = random.Random(7)
     seen = set()

@@ -27,6 +27,12 @@ GEOMETRY = (
      "vane inclination from the wheel radius, positive tip leading (forward-bent; "
      "value not in the paper)"),
     ("vane_thickness", 0.004, "m", "arc length of a vane tip on the tip circle (not in the paper)"),
+    ("vane_sweep", math.radians(30.0), "rad",
+     "chevron sweep: angle of a vane with the wheel axis in plan view, in [0, pi/2) "
+     "(paper: a reversed eight, angle not given; 30 deg our choice)"),
+    ("row_phase", 0.0, "rad",
+     "rotation of each further vane row against the first (0: mirror-image rows, the "
+     "paper's reversed eight)"),
 )
 
 SOIL_DESCRIPTIONS = {

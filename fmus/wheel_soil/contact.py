@@ -38,7 +38,7 @@ from wheel_soil.bekker import (bulldozing_resistance, bulldozing_terms,
                                compaction_resistance, contact_length, janosi_mobilisation,
                                normal_force)
 from wheel_soil.coulomb import along_ground_factor, passive_coefficient
-from wheel_soil.geometry import check_wheel, engagement
+from wheel_soil.geometry import check_wheel, engagement, tread
 from wheel_soil.kinematics import rolling_direction, slip, thrust_sign
 from wheel_soil.soils import check_soil
 from wheel_soil.vane_thrust import (friction_thrust, passive_thrust, shear_thrust,
@@ -129,7 +129,7 @@ class WheelSoilModel:
         self.along_ground = along_ground_factor(wheel.vane_angle, soil.delta)
         self.bulldozing = bulldozing_terms(soil) if include_bulldozing else None
         # plain-float copies for the per-step code
-        self._layout = (wheel.radius, wheel.rim_radius, wheel.pitch, wheel.tip_half_angle,
+        self._layout = (wheel.radius, wheel.rim_radius, wheel.pitch, tread(wheel),
                         wheel.vane_width, wheel.vane_rows, wedge_ratio(soil.phi))
         self._cohesive_passive = 2.0 * soil.c * math.sqrt(self.kp)  # d(P/w)/dH, cohesion
         self._tan_phi = math.tan(soil.phi)  # d(capacity)/dN
@@ -137,7 +137,7 @@ class WheelSoilModel:
                                  native)
         self._native = None
         if function is not None:
-            constants = dict(zip(("radius", "rim_radius", "pitch", "tip_half_angle",
+            constants = dict(zip(("radius", "rim_radius", "pitch", "elements",
                                   "vane_width", "vane_rows", "wedge_ratio"), self._layout))
             constants.update(damping=damping, v_min=v_min, kp=self.kp,
                              along_ground=self.along_ground,
@@ -203,14 +203,14 @@ class WheelSoilModel:
         if self._native is not None:
             return self._native_evaluate(z, vx, vz, omega, angle, ground_height, slope)
         soil = self.soil
-        radius, rim_radius, pitch, tip_half_angle, b0, rows, wedge = self._layout
+        radius, rim_radius, pitch, elements, b0, rows, wedge = self._layout
         cos_s, sin_s = math.cos(slope), math.sin(slope)
         clearance = (z - ground_height) * cos_s
         v_normal = vz * cos_s - vx * sin_s
         v_tangent = vx * cos_s + vz * sin_s
         (contact, contact_rate, sum_h, sum_h2, max_h, sum_hq,
          dsum_h, dsum_h2, dmax_h, dsum_hq) = engagement(angle, slope, clearance, radius,
-                                                        rim_radius, pitch, tip_half_angle,
+                                                        rim_radius, pitch, elements,
                                                         wedge)
         rolling = contact * omega
         s, ds_dvt, ds_drolling = slip(rolling, v_tangent, self.v_min)

@@ -14,7 +14,7 @@ from pathlib import Path
 #: The compiled evaluation, next to this module.
 LIBRARY = Path(__file__).with_name("wheel_soil_core.so")
 #: Fields of the C struct Core, in order (all doubles but ``bulldozing``).
-CORE_FIELDS = ("radius", "rim_radius", "pitch", "tip_half_angle", "vane_width", "vane_rows",
+CORE_FIELDS = ("radius", "rim_radius", "pitch", "vane_width", "vane_rows",
                "wedge_ratio", "damping", "v_min", "kp", "along_ground", "cohesive_passive",
                "capacity_ratio",
                "n", "kc", "kphi", "c", "K", "gamma", "mu_m")
@@ -27,7 +27,9 @@ class Core(ctypes.Structure):
     """Mirror of the C struct ``Core`` in wheel_soil_core.c."""
     _fields_ = ([(name, ctypes.c_double) for name in CORE_FIELDS]
                 + [("bulldozing", ctypes.c_long)]
-                + [(name, ctypes.c_double) for name in BULLDOZING_FIELDS])
+                + [(name, ctypes.c_double) for name in BULLDOZING_FIELDS]
+                + [("element_count", ctypes.c_long),
+                   ("elements", ctypes.POINTER(ctypes.c_double))])
 
 
 class NativeEvaluation:
@@ -39,13 +41,19 @@ class NativeEvaluation:
         ``wheel_soil_evaluate`` of LIBRARY (fmi_support.load_compiled), called with
         ctypes objects of its C types: (Core*, double*, double*), returning int.
     values : dict
-        {field: value} for every name of CORE_FIELDS [SI units, as in WheelSoilModel].
+        {field: value} for every name of CORE_FIELDS [SI units, as in WheelSoilModel],
+        and ``elements``: the tread elements (geometry.tread), (shift, half-angle,
+        weight) triples.
     bulldozing : BulldozingTerms or None
         The bulldozing terms, None when bulldozing is left out.
     """
 
     def __init__(self, function, values, bulldozing):
         core = Core(**{name: float(values[name]) for name in CORE_FIELDS})
+        flat = [float(x) for element in values["elements"] for x in element]
+        self._elements = (ctypes.c_double * len(flat))(*flat)
+        core.element_count = len(values["elements"])
+        core.elements = self._elements
         core.bulldozing = bulldozing is not None
         if bulldozing is not None:
             for name in BULLDOZING_FIELDS:

@@ -15,11 +15,13 @@
 /* Mirrors wheel_soil.soil_native.Core (ctypes): the plain-float copies that
  * WheelSoilModel keeps for its per-step code. */
 typedef struct {
-    double radius, rim_radius, pitch, tip_half_angle, vane_width, vane_rows, wedge_ratio;
+    double radius, rim_radius, pitch, vane_width, vane_rows, wedge_ratio;
     double damping, v_min, kp, along_ground, cohesive_passive, capacity_ratio;
     double n, kc, kphi, c, K, gamma, mu_m;
     long bulldozing;   /* 1: the six bulldozing terms below are used */
     double tan_phi, cohesive, frictional, l0_ratio, end_gamma, end_c;
+    long element_count;      /* geometry.tread: (shift, half-angle, weight) triples */
+    const double* elements;
 } Core;
 
 enum { OUT_SIZE = 27 };
@@ -41,70 +43,85 @@ static double contact_length(double sinkage, double radius, double* dl_dz) {
     return 2.0 * radius * asin(sqrt(0.5 * sinkage / radius));
 }
 
+/* geometry.nearest_vane_offset */
+static double nearest_vane_offset(double angle, double slope, double pitch) {
+    double offset = py_mod(-angle - slope, pitch);
+    return offset >= 0.5 * pitch ? offset - pitch : offset;
+}
+
 /* geometry.engagement: writes reach, rate, sum_h, sum_h2, max_h, sum_hq, dsum_h, dsum_h2,
  * dmax_h, dsum_hq */
 static void engagement(const Core* p, double angle, double slope, double clearance,
                        double* e) {
     double radius = p->radius, rim_radius = p->rim_radius, pitch = p->pitch;
-    double tip_half_angle = p->tip_half_angle, wedge_ratio = p->wedge_ratio;
-    double offset0 = py_mod(-angle - slope, pitch);               /* nearest_vane_offset */
-    double first = offset0 >= 0.5 * pitch ? offset0 - pitch : offset0;
-    double excess = fabs(first) - tip_half_angle;
-    double reach, rate;
-    if (excess > 0.0) {
-        reach = radius * cos(excess);
-        rate = copysign(radius * sin(excess), first);
-    } else {
-        reach = radius;
-        rate = 0.0;
-    }
-    if (reach <= rim_radius) {
-        reach = rim_radius;
-        rate = 0.0;
+    double wedge_ratio = p->wedge_ratio;
+    const double* elements = p->elements;
+    long count = p->element_count;
+    double reach = rim_radius, rate = 0.0;
+    for (long i = 0; i < count; ++i) {                           /* element_reach */
+        double first = nearest_vane_offset(angle + elements[3 * i], slope, pitch);
+        double excess = fabs(first) - elements[3 * i + 1];
+        double element, element_rate;
+        if (excess > 0.0) {
+            element = radius * cos(excess);
+            element_rate = copysign(radius * sin(excess), first);
+        } else {
+            element = radius;
+            element_rate = 0.0;
+        }
+        if (element > reach) {
+            reach = element;
+            rate = element_rate;
+        }
     }
     double sum_h = 0.0, sum_h2 = 0.0, max_h = 0.0, sum_hq = 0.0;
     double dsum_h = 0.0, dsum_h2 = 0.0, dmax_h = 0.0, dsum_hq = 0.0;
     if (clearance < radius && reach > clearance) {
         double ratio = clearance / radius;
-        double limit = (ratio > -1.0 ? acos(ratio) : M_PI) + tip_half_angle;
+        double wet = ratio > -1.0 ? acos(ratio) : M_PI;
         int rim_wet = rim_radius > clearance;
         double dl_dz;
         double length = contact_length(reach - clearance, radius, &dl_dz);
         double loaded = length / radius;
-        long k_first = (long)ceil((-limit - first) / pitch);
-        long k_last = (long)floor((limit - first) / pitch);
-        for (long k = k_first; k <= k_last; ++k) {
-            double offset = first + (double)k * pitch;
-            double arc = fabs(offset) - tip_half_angle;
-            double tip_depth = (arc > 0.0 ? radius * cos(arc) : radius) - clearance;
-            if (tip_depth <= 0.0) continue;
-            double root_depth = rim_wet ? rim_radius * cos(offset) - clearance : -1.0;
-            double height, growth;
-            if (root_depth > 0.0) {
-                height = tip_depth - root_depth;
-                growth = 0.0;
-            } else {
-                height = tip_depth;
-                growth = 1.0;
-            }
-            sum_h += height;
-            sum_h2 += height * height;
-            dsum_h += growth;
-            dsum_h2 += 2.0 * height * growth;
-            if (height > max_h) {
-                max_h = height;
-                dmax_h = growth;
-            }
-            double behind = offset - pitch;
-            double strip = radius * ((offset < loaded ? offset : loaded)
-                                     - (behind > 0.0 ? behind : 0.0));
-            if (strip > 0.0) {
-                if (strip < wedge_ratio * height) {
-                    sum_hq += strip / wedge_ratio;
-                    if (offset >= loaded) dsum_hq += dl_dz / wedge_ratio;
+        for (long i = 0; i < count; ++i) {
+            double half_angle = elements[3 * i + 1], weight = elements[3 * i + 2];
+            double first = nearest_vane_offset(angle + elements[3 * i], slope, pitch);
+            double limit = wet + half_angle;
+            long k_first = (long)ceil((-limit - first) / pitch);
+            long k_last = (long)floor((limit - first) / pitch);
+            for (long k = k_first; k <= k_last; ++k) {
+                double offset = first + (double)k * pitch;
+                double arc = fabs(offset) - half_angle;
+                double tip_depth = (arc > 0.0 ? radius * cos(arc) : radius) - clearance;
+                if (tip_depth <= 0.0) continue;
+                double root_depth = rim_wet ? rim_radius * cos(offset) - clearance : -1.0;
+                double height, growth;
+                if (root_depth > 0.0) {
+                    height = tip_depth - root_depth;
+                    growth = 0.0;
                 } else {
-                    sum_hq += height;
-                    dsum_hq += growth;
+                    height = tip_depth;
+                    growth = 1.0;
+                }
+                sum_h += weight * height;
+                sum_h2 += weight * (height * height);
+                dsum_h += weight * growth;
+                dsum_h2 += weight * (2.0 * height * growth);
+                if (height > max_h) {
+                    max_h = height;
+                    dmax_h = growth;
+                }
+                double behind = offset - pitch;
+                double strip = radius * ((offset < loaded ? offset : loaded)
+                                         - (behind > 0.0 ? behind : 0.0));
+                if (strip > 0.0) {
+                    if (strip < wedge_ratio * height) {
+                        sum_hq += weight * (strip / wedge_ratio);
+                        if (offset >= loaded) dsum_hq += weight * (dl_dz / wedge_ratio);
+                    } else {
+                        sum_hq += weight * height;
+                        dsum_hq += weight * growth;
+                    }
                 }
             }
         }
