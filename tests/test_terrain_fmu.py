@@ -14,6 +14,7 @@ from fmpy.logging import addLoggerProxy
 from cosim.build import ensure_fmu
 from terrain_profile.fmi_support import FmuError
 from terrain_profile.profile import build_profile
+from terrain_profile.rim_envelope import rim_contact
 from terrain_profile.TerrainProfile import TerrainProfile
 
 HEIGHTS = [f"height[{i}]" for i in (1, 2, 3)]
@@ -30,7 +31,7 @@ def _model(**parameters):
 
 
 def test_in_process_outputs_are_the_profile_queries():
-    model = _model(surface=3, seed=5)
+    model = _model(surface=3, seed=5, **{"wheel.radius": 0.0})
     model.exit_initialization_mode()
     profile = build_profile(3, 5)
     assert model["rms"] == profile.rms
@@ -41,6 +42,19 @@ def test_in_process_outputs_are_the_profile_queries():
         h, s, _ = profile.query(x)
         assert (model[HEIGHTS[k]], model[SLOPES[k]]) == (h, s)
     assert model.log_queue == []
+
+
+def test_in_process_outputs_are_the_rim_contact_planes_by_default():
+    model = _model(surface=3, seed=5)
+    model.exit_initialization_mode()
+    xs = (1.5, 4.25, 9.0)
+    for k, x in enumerate(xs):
+        model[XS[k]] = x
+    model.do_step(0.0, 0.01)
+    heights, slopes, _ = rim_contact(build_profile(3, 5), xs, 0.15)
+    assert [model[n] for n in HEIGHTS] == heights.tolist()
+    assert [model[n] for n in SLOPES] == slopes.tolist()
+    assert [model[n] for n in HEIGHTS] != [build_profile(3, 5).query(x)[0] for x in xs]
 
 
 def test_in_process_query_outside_logs_one_warning_per_wheel_and_end():
@@ -139,8 +153,9 @@ def test_built_fmu_answers_the_profile_queries(instance):
         inst.set(name, x)
     assert inst.do_step(0.0, 0.01) == 0
     values = inst.get(HEIGHTS + SLOPES + ["rms"])
-    expected = [profile.query(x)[0] for x in xs] + [profile.query(x)[1] for x in xs]
-    assert values == pytest.approx(expected + [profile.rms], abs=1e-15)
+    heights, slopes, _ = rim_contact(profile, xs, 0.15)     # the default wheel.radius
+    assert values == pytest.approx(heights.tolist() + slopes.tolist() + [profile.rms],
+                                   abs=1e-15)
 
 
 def test_built_fmu_query_outside_gives_warning_and_flat_continuation(instance):

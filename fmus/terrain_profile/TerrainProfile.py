@@ -2,9 +2,13 @@
 
 Parameters build the profile once, in exitInitializationMode
 (:func:`terrain_profile.profile.build_profile`); every step then answers three
-queries. See readme.md for the variables, surface codes and models.
+queries: the contact plane of a rigid rim of radius ``wheel.radius`` centred above each
+query abscissa (:func:`terrain_profile.rim_envelope.rim_contact`; 0: the profile point).
+See readme.md for the variables, surface codes and models.
 """
 import math
+
+import numpy as np
 
 from pythonfmu import Fmi2Slave  # noqa: F401  (pythonfmu looks for this import)
 
@@ -12,6 +16,7 @@ from terrain_profile.fmi_support import LunarSlave
 from terrain_profile.profile import (DEFAULT_LENGTH, DEFAULT_RESOLUTION, DEFAULT_RUN_IN,
                                      MAX_RUN_IN, MAX_SEED, SURFACES, build_profile)
 from terrain_profile.obstacles import MAX_HEIGHT, MAX_TOP_LENGTH
+from terrain_profile.rim_envelope import rim_contact
 
 WHEELS = (1, 2, 3)
 #: (wheel, input name, height output, slope output) of every wheel station.
@@ -47,13 +52,21 @@ class TerrainProfile(LunarSlave):
         self.parameter("obstacle.angle", 0.0, unit="rad", min=0.0, max=math.pi / 2.0,
                        description="ramp inclination, < pi/2 (0 = default: 25 deg two-side, "
                                    "40 deg one-side)")
+        self.parameter("wheel.radius", 0.15, unit="m", min=0.0, max=1.0,
+                       description="radius of the rigid rim whose contact plane is reported "
+                                   "(the envelope of the rim over the profile); 0: the "
+                                   "profile point under x[i] (default: the paper's "
+                                   "300 mm wheel)")
         for i in WHEELS:
-            self.input(f"x[{i}]", 0.0, unit="m", description=f"query abscissa of wheel {i}")
+            self.input(f"x[{i}]", 0.0, unit="m",
+                       description=f"query abscissa of wheel {i} (its centre)")
         for i in WHEELS:
-            self.output(f"height[{i}]", unit="m", description=f"ground height at x[{i}]")
+            self.output(f"height[{i}]", unit="m",
+                        description=f"height at x[{i}] of the plane the rim touches there")
         for i in WHEELS:
             self.output(f"slope[{i}]", unit="rad",
-                        description=f"ground slope angle atan(dh/dx) at x[{i}]")
+                        description=f"slope angle of that plane (of the contact normal "
+                                    f"from the vertical) at x[{i}]")
         self.output("rms", unit="m", description="RMS height of the synthesized rough section")
         self._profile = None
         self._outside_logged = set()
@@ -69,13 +82,17 @@ class TerrainProfile(LunarSlave):
         self._answer_queries()
 
     def _answer_queries(self):
-        query = self._profile.query
-        for i, x_name, height_name, slope_name in QUERIES:
-            x = self[x_name]
-            height, slope, inside = query(x)
+        xs = [self[x_name] for _, x_name, _, _ in QUERIES]
+        radius = self["wheel.radius"]
+        if radius > 0.0:
+            heights, slopes, _ = rim_contact(self._profile, np.array(xs), radius)
+            answers = zip(heights.tolist(), slopes.tolist())
+        else:  # the profile point, by the scalar query
+            answers = (self._profile.query(x)[:2] for x in xs)
+        for (i, _, height_name, slope_name), x, (height, slope) in zip(QUERIES, xs, answers):
             self[height_name] = height
             self[slope_name] = slope
-            if not inside:
+            if not 0.0 <= x <= self._profile.x_end:
                 self._warn_outside(i, x, height)
 
     def _warn_outside(self, wheel, x, height):
