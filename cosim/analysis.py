@@ -1,11 +1,14 @@
 """Signal analysis of the centroid acceleration: amplitude spectrum, dominant frequency,
-peak and RMS.
+peak and RMS, the identified lines (vane line and harmonics, bounce mode) and the
+terrain band.
 
 The paper (section 5.3, Figures 31 to 33) processes the centroid acceleration "by
 Fourier transform (FFT) and window function" into an amplitude-frequency curve; it does
 not name the window. We use a Hann window with amplitude (coherent-gain) correction, so
 that a sine of amplitude A shows a peak of height A at its frequency.
 """
+import math
+
 import numpy as np
 
 #: Standard gravity [m/s^2], the "g" of the paper's acceleration figures.
@@ -75,3 +78,144 @@ def rms(x):
     """Root mean square about zero [unit of x]."""
     x = np.asarray(x, dtype=float)
     return float(np.sqrt(np.mean(x * x)))
+
+
+def band_rms(x, dt, f_low, f_high):
+    """RMS of the part of a signal between two frequencies (Parseval on the plain DFT).
+
+    RMS^2 = sum over f_low <= f_k <= f_high of 2 |X_k|^2 / N^2 (DC and Nyquist counted
+    once), X = rfft(x - mean x): the RMS of the signal band-passed by an ideal filter.
+
+    Parameters
+    ----------
+    x : array_like
+        Signal samples [any unit].
+    dt : float
+        Sample interval [s], > 0.
+    f_low, f_high : float
+        Band edges [Hz], f_low <= f_high.
+
+    Returns
+    -------
+    float
+        Band RMS [unit of x].
+    """
+    x = np.asarray(x, dtype=float)
+    n = x.size
+    spectrum = np.abs(np.fft.rfft(x - x.mean())) ** 2 / (n * n)
+    spectrum[1:] *= 2.0
+    if n % 2 == 0:
+        spectrum[-1] /= 2.0
+    f = np.fft.rfftfreq(n, dt)
+    return float(np.sqrt(spectrum[(f >= f_low) & (f <= f_high)].sum()))
+
+
+def line_near(f, amplitude, expected, tolerance):
+    """The largest spectral line within ``tolerance`` of an expected frequency.
+
+    Parameters
+    ----------
+    f, amplitude : numpy.ndarray
+        The amplitude spectrum (:func:`amplitude_spectrum`) [Hz], [any unit].
+    expected : float
+        Expected line frequency [Hz].
+    tolerance : float
+        Half-width of the search band [Hz], at least two bins wide.
+
+    Returns
+    -------
+    tuple of (float, float)
+        Frequency [Hz] and amplitude [unit of amplitude] of the line; (nan, nan) when the
+        band holds no bin above DC.
+    """
+    half = max(tolerance, 2.0 * (f[1] - f[0]))
+    mask = (f > 0.0) & (np.abs(f - expected) <= half)
+    if not mask.any():
+        return math.nan, math.nan
+    k = np.argmax(np.where(mask, amplitude, -np.inf))
+    return float(f[k]), float(amplitude[k])
+
+
+def spectral_lines(f, amplitude, vane_hz, bounce_hz, harmonics=3, relative_tolerance=0.1):
+    """Identified lines of the centroid-acceleration spectrum.
+
+    The vane line is the vane passing frequency, the wheels' mean spin rate times the
+    number of vane groups over 2 pi (each vane strike lifts the wheel: the semistep
+    ripple of the contact radius), with its harmonics; the bounce mode is the undamped
+    vertical mode of a load share on the soil, sqrt(k / m) / (2 pi) with the soil's
+    linearised stiffness k and the share m = N / g of the mean wheel load. Each is searched
+    within +-relative_tolerance of its expected frequency (:func:`line_near`).
+
+    Parameters
+    ----------
+    f, amplitude : numpy.ndarray
+        The amplitude spectrum [Hz], [any unit].
+    vane_hz : float
+        Vane passing frequency [Hz], > 0.
+    bounce_hz : float
+        Bounce-mode frequency [Hz], > 0.
+    harmonics : int
+        Number of vane-line orders (1 = the line itself) [1].
+    relative_tolerance : float
+        Half-width of each search band as a fraction of its frequency [1].
+
+    Returns
+    -------
+    list of dict
+        One per line: name ("vane" with its order, or "bounce"), expected_hz, hz and
+        amplitude [unit of amplitude].
+    """
+    expected = [(f"vane x{k}" if k > 1 else "vane", k * vane_hz)
+                for k in range(1, harmonics + 1)] + [("bounce", bounce_hz)]
+    lines = []
+    for name, frequency in expected:
+        hz, amp = line_near(f, amplitude, frequency, relative_tolerance * frequency)
+        lines.append({"name": name, "expected_hz": float(frequency), "hz": hz,
+                      "amplitude": amp})
+    return lines
+
+
+def identify(frequency, lines, band, relative_tolerance=0.1):
+    """Name of what a frequency belongs to: the nearest identified line within its
+    tolerance, else "terrain band" inside ``band`` [Hz], else "unidentified"."""
+    near = [(abs(frequency - line["expected_hz"]), line["name"]) for line in lines
+            if abs(frequency - line["expected_hz"]) <= relative_tolerance * line["expected_hz"]]
+    if near:
+        return min(near)[1]
+    if band[0] <= frequency <= band[1]:
+        return "terrain band"
+    return "unidentified"
+
+
+def bootstrap_mean_interval(values, level=0.95, resamples=4000, seed=0):
+    """Percentile bootstrap interval of the mean (Efron and Tibshirani, An Introduction
+    to the Bootstrap, 1993, chapter 13).
+
+    The resampled means lie within [min, max] of the values, so the interval of a
+    positive quantity is positive (unlike the t interval of a few widely spread values).
+    Deterministic: the resampling takes ``seed``.
+
+    Parameters
+    ----------
+    values : sequence of float
+        At least two values [any unit].
+    level : float
+        Coverage [1], in (0, 1).
+    resamples : int
+        Number of bootstrap resamples [1].
+    seed : int
+        Seed of the resampling [1].
+
+    Returns
+    -------
+    tuple of (float, float)
+        Lower and upper bound [unit of values].
+    """
+    x = np.asarray(values, dtype=float)
+    if x.size < 2:
+        raise ValueError(f"the bootstrap interval needs at least 2 values, got {x.size}")
+    rng = np.random.default_rng(seed)
+    means = x[rng.integers(0, x.size, size=(resamples, x.size))].mean(axis=1)
+    tail = 0.5 * (1.0 - level)
+    low, high = np.quantile(means, [tail, 1.0 - tail])
+    return float(low), float(high)

@@ -4,8 +4,12 @@ that varies), next to the paper's values.
 
 For each group of runs that differ only in their seed: the mean, the sample standard
 deviation (n - 1), the 95 % confidence interval of the mean from Student's t
-(mean +- t(0.975, n - 1) s / sqrt(n)), and the smallest and largest value. With one
-seed the standard deviation and interval are undefined and left empty.
+(mean +- t(0.975, n - 1) s / sqrt(n)), and the smallest and largest value. The dominant
+frequency jumps between spectral lines from seed to seed (a few widely spread values,
+whose t interval can reach below zero), so its interval is the percentile bootstrap
+interval of the mean instead (cosim.analysis.bootstrap_mean_interval; within the range
+of the values, so positive). With one seed the standard deviation and interval are
+undefined and left empty.
 
 The paper's values are shown for comparison only; nothing is tuned to them.
 """
@@ -15,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cosim import master
+from cosim import analysis, master
 
 #: (column, label, unit) of the reported figures.
 REPORT_METRICS = (("peak_az_g", "peak centroid vertical acceleration", "g"),
@@ -42,13 +46,16 @@ def paper_value(metric, surface, speed):
     return PAPER.get(metric, {}).get((surface, float(speed)))
 
 
-def spread(values):
-    """Mean, sample standard deviation, 95 % t interval of the mean, min and max.
+def spread(values, bootstrap=False):
+    """Mean, sample standard deviation, 95 % interval of the mean, min and max.
 
     Parameters
     ----------
     values : sequence of float
         One figure per seed [any unit]; at least one.
+    bootstrap : bool
+        The interval from the percentile bootstrap (cosim.analysis) instead of
+        Student's t.
 
     Returns
     -------
@@ -68,9 +75,11 @@ def spread(values):
     if x.size > 1:
         std = float(x.std(ddof=1))
         half = float(stats.t.ppf(0.975, x.size - 1)) * std / math.sqrt(x.size)
+        low, high = (analysis.bootstrap_mean_interval(x) if bootstrap
+                     else (mean - half, mean + half))
     else:
-        std = half = math.nan
-    return {"mean": mean, "std": std, "ci95_low": mean - half, "ci95_high": mean + half,
+        std = low = high = math.nan
+    return {"mean": mean, "std": std, "ci95_low": low, "ci95_high": high,
             "min": float(x.min()), "max": float(x.max())}
 
 
@@ -135,7 +144,8 @@ def table(rows):
                                                                     key=lambda r: r["seed"])))
         for metric, _, _ in REPORT_METRICS:
             values = [r[metric] for r in group["done"] if r[metric] is not None]
-            figures = spread(values) if values else dict.fromkeys(STATISTICS, math.nan)
+            figures = (spread(values, bootstrap=metric == "dominant_frequency_hz") if values
+                       else dict.fromkeys(STATISTICS, math.nan))
             record.update({f"{metric}_{s}": v for s, v in figures.items()})
             if metric in PAPER:
                 record[f"paper_{metric}"] = paper_value(metric, surface, speed)

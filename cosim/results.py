@@ -17,6 +17,67 @@ import numpy as np
 from cosim import analysis
 
 WHEELS = (1, 2, 3)
+#: Lunar gravity [m/s^2], as in wheel_soil.soils (the mass share of a wheel is N / g).
+LUNAR_GRAVITY = 1.62
+
+
+def _setting(case, instances, variable, default):
+    """The value of ``variable`` set on the first of ``instances`` that sets it."""
+    for instance in instances:
+        if variable in case.settings.get(instance, {}):
+            return case.settings[instance][variable]
+    return default
+
+
+def spectrum_figures(result, mask, f, amp):
+    """The spectrum's identified lines and the terrain band (cosim.analysis).
+
+    Vane line: the vane passing frequency, the mean over the wheels of the fundamental
+    of their contact radius (the ripple that excites the rover), or where that does not
+    ripple (a chevron whose tips cover the pitch) the wheels' mean spin rate times the
+    number of vane groups over 2 pi; bounce mode: sqrt(k / m) / (2 pi) with k the mean of the wheels' soil stiffness
+    and m the mean wheel load over lunar gravity; terrain band: the temporal frequencies
+    v / lambda of the profile's wavelengths, from the section length down to two sample
+    spacings, at the mean speed v. Amplitudes in g.
+    """
+    from wheel_soil.WheelSoil import GEOMETRY
+    from terrain_profile.profile import DEFAULT_RESOLUTION
+
+    case = result.case
+    wheels = ["wheels", "wheel1"]
+    count = _setting(case, wheels, "vane.count",
+                     next(start for field, start, *_ in GEOMETRY if field == "vane_count"))
+    dt = float(case.step)
+    ripples = [result[f"wheel{i}.contact_radius"][mask] for i in WHEELS]
+    if all(np.ptp(r) > 0.0 for r in ripples):
+        vane_hz = float(np.mean([analysis.dominant_frequency(*analysis.amplitude_spectrum(r, dt))
+                                 for r in ripples]))
+    else:
+        omega = np.mean([np.mean(result[f"rover.wheel[{i}].omega"][mask]) for i in WHEELS])
+        vane_hz = float(omega * count / (2.0 * np.pi))
+    stiffness = np.mean([np.mean(result[f"wheel{i}.stiffness"][mask]) for i in WHEELS])
+    load = np.mean([np.mean(result[f"wheel{i}.normal_force"][mask]) for i in WHEELS])
+    bounce_hz = float(np.sqrt(stiffness * LUNAR_GRAVITY / load) / (2.0 * np.pi))
+    speed = float(np.mean(result["rover.chassis.vx"][mask]))
+    resolution = _setting(case, ["terrain"], "resolution", DEFAULT_RESOLUTION)
+    band = [speed / case.length, speed / (2.0 * resolution)]
+    lines = analysis.spectral_lines(f, amp, vane_hz, bounce_hz)
+    for line in lines:
+        line["amplitude_g"] = line.pop("amplitude") / analysis.G0
+    az = result["rover.chassis.az"][mask]
+    in_band = (f >= band[0]) & (f <= band[1])
+    dominant = analysis.dominant_frequency(f, amp)
+    return {
+        "dominant_frequency_is": analysis.identify(dominant, lines, band),
+        "vane_line_hz": vane_hz,
+        "bounce_mode_hz": bounce_hz,
+        "lines": lines,
+        "terrain_band_hz": band,
+        "terrain_band_rms_g": analysis.band_rms(az, dt, *band) / analysis.G0,
+        "terrain_band_peak_hz": float(f[in_band][np.argmax(amp[in_band])]),
+        "terrain_band_peak_g": float(np.max(amp[in_band])) / analysis.G0,
+        "above_band_rms_g": analysis.band_rms(az, dt, band[1], np.inf) / analysis.G0,
+    }
 
 
 def analysis_window(result):
@@ -59,6 +120,7 @@ def summary(result):
         "mean_slip": float(np.mean(slip)),
         "mean_drawbar_pull_n": float(np.mean([np.mean(result[f"wheel{i}.drawbar_pull"][mask])
                                               for i in WHEELS])),
+        "spectrum": spectrum_figures(result, mask, f, amp),
     }
 
 

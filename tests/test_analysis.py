@@ -48,3 +48,43 @@ def test_peak_and_rms_of_a_sine():
 def test_bad_signals_are_rejected(x, dt, message):
     with pytest.raises(ValueError, match=message):
         analysis.amplitude_spectrum(x, dt)
+
+
+def test_band_rms_splits_two_tones_by_parseval():
+    dt = 0.01
+    t = np.arange(20000) * dt
+    x = 0.3 * np.sin(2 * np.pi * 0.25 * t) + 0.8 * np.sin(2 * np.pi * 2.0 * t)
+    assert analysis.band_rms(x, dt, 0.0, 1.0) == pytest.approx(0.3 / np.sqrt(2), rel=1e-6)
+    assert analysis.band_rms(x, dt, 1.0, np.inf) == pytest.approx(0.8 / np.sqrt(2), rel=1e-6)
+    assert analysis.band_rms(x, dt, 0.0, np.inf) == pytest.approx(analysis.rms(x - x.mean()))
+
+
+def test_vane_line_harmonics_and_bounce_are_identified_apart_from_the_terrain_band():
+    dt = 0.02
+    t = np.arange(10000) * dt                      # 200 s
+    vane, bounce = 0.91, 2.6
+    x = (0.002 * np.sin(2 * np.pi * 0.3 * t)       # terrain band
+         + 0.001 * np.sin(2 * np.pi * vane * t) + 0.004 * np.sin(2 * np.pi * 2 * vane * t)
+         + 0.003 * np.sin(2 * np.pi * bounce * t))
+    f, a = analysis.amplitude_spectrum(x, dt)
+    lines = {line["name"]: line for line in analysis.spectral_lines(f, a, vane, bounce,
+                                                                    harmonics=2)}
+    assert set(lines) == {"vane", "vane x2", "bounce"}
+    assert lines["vane"]["amplitude"] == pytest.approx(0.001, rel=0.02)
+    assert lines["vane x2"]["hz"] == pytest.approx(2 * vane, abs=0.006)
+    assert lines["vane x2"]["amplitude"] == pytest.approx(0.004, rel=0.02)
+    assert lines["bounce"]["amplitude"] == pytest.approx(0.003, rel=0.02)
+    band = (0.01, 0.5)
+    found = list(lines.values())
+    assert analysis.identify(analysis.dominant_frequency(f, a), found, band) == "vane x2"
+    assert analysis.identify(0.3, found, band) == "terrain band"
+    assert analysis.identify(1.3, found, band) == "unidentified"
+
+
+def test_bootstrap_interval_is_inside_the_range_and_deterministic():
+    values = [0.76, 2.3, 0.76, 0.8]
+    low, high = analysis.bootstrap_mean_interval(values)
+    assert 0.76 <= low < np.mean(values) < high <= 2.3
+    assert analysis.bootstrap_mean_interval(values) == (low, high)
+    with pytest.raises(ValueError, match="at least 2 values"):
+        analysis.bootstrap_mean_interval([1.0])

@@ -350,6 +350,17 @@ def test_spread_is_students_t_interval():
     assert single["mean"] == 0.7 and math.isnan(single["std"]) and math.isnan(single["ci95_low"])
 
 
+def test_dominant_frequency_interval_is_never_negative():
+    """Issue 14: frequencies jumping between the vane line and its third harmonic over
+    three seeds gave a t interval reaching below zero; the bootstrap interval of the
+    dominant frequency stays inside the range of the values."""
+    values = [0.76, 2.3, 0.76]
+    assert experiment_report.spread(values)["ci95_low"] < 0.0
+    figures = experiment_report.spread(values, bootstrap=True)
+    assert 0.76 <= figures["ci95_low"] < figures["mean"] < figures["ci95_high"] <= 2.3
+    assert experiment_report.spread(values, bootstrap=True) == figures     # deterministic
+
+
 def test_report_per_surface_and_speed_with_paper_values(tmp_path):
     out = tmp_path / "out"
     sweep(out, FakeRunner(fail_on_seed=4), workers=2)
