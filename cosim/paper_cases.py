@@ -5,7 +5,8 @@ three PSD surfaces at 100 and 200 m/h (section 5.3) with the default models, sav
 run's folder as ``python cosim/run.py`` does, and writes ``DIR/table.md``: peak and RMS
 centroid vertical acceleration and dominant frequency beside the paper's reported values
 (about 0.5 g, 1.5 g and 1.8 g peak at 200 m/h on smooth mare, rough mare and rough
-upland; a dominant frequency of about 0.5 Hz). Nothing is tuned to those values.
+upland; a dominant frequency of about 0.5 Hz), then the spectrum's identified lines and
+the terrain band of each run. Nothing is tuned to those values.
 """
 import argparse
 import json
@@ -78,6 +79,31 @@ def table(rows):
     return "\n".join(lines) + "\n"
 
 
+def lines_table(rows):
+    """Markdown table of the spectrum of each run: what the dominant frequency is, the
+    identified lines (vane line with its 2nd and 3rd harmonics, soil bounce mode) and
+    the terrain band, apart (summary.json "spectrum", cosim.results.spectrum_figures)."""
+    lines = ["| surface | speed [m/h] | dominant f [Hz]: what it is | vane line [Hz]: "
+             "amplitude [mg] | 2nd / 3rd harmonic [mg] | bounce mode [Hz]: line [mg] | "
+             "terrain band [Hz] | terrain band RMS [mg] | RMS above the band [mg] |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for surface, speed, figures in rows:
+        if isinstance(figures, str):
+            lines.append(f"| {surface} | {speed:g} | failed | | | | | | |")
+            continue
+        s = figures["spectrum"]
+        found = {line["name"]: line for line in s["lines"]}
+        mg = {name: 1e3 * line["amplitude_g"] for name, line in found.items()}
+        lines.append(
+            f"| {surface} | {speed:g} | {figures['dominant_frequency_hz']:.3g}: "
+            f"{s['dominant_frequency_is']} | {s['vane_line_hz']:.3g}: {mg['vane']:.2f} | "
+            f"{mg['vane x2']:.2f} / {mg['vane x3']:.2f} | {s['bounce_mode_hz']:.3g}: "
+            f"{mg['bounce']:.2f} | {s['terrain_band_hz'][0]:.3g} .. "
+            f"{s['terrain_band_hz'][1]:.3g} | {1e3 * s['terrain_band_rms_g']:.3f} | "
+            f"{1e3 * s['above_band_rms_g']:.2f} |")
+    return "\n".join(lines) + "\n"
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="python -m cosim.paper_cases",
                                      description=__doc__.split("\n")[0])
@@ -94,7 +120,7 @@ def main(argv=None):
         print(f"error: output folder {str(out)!r} is not writable: {exc.strerror}", file=sys.stderr)
         return 2
     rows = run_cases(out, args.length, args.seed, args.step)
-    (out / "table.md").write_text(table(rows))
+    (out / "table.md").write_text(table(rows) + "\n" + lines_table(rows))
     print(f"table in {out / 'table.md'}")
     return 0 if all(not isinstance(f, str) for _, _, f in rows) else 1
 
