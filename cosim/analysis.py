@@ -54,11 +54,17 @@ def amplitude_spectrum(x, dt, window="hann"):
     from scipy import signal  # here: importing scipy.signal takes about 1 s
 
     w = signal.get_window(window, x.size)
-    spectrum = np.abs(np.fft.rfft(w * (x - x.mean()))) / w.sum()
-    spectrum[1:] *= 2.0
-    if x.size % 2 == 0:
-        spectrum[-1] /= 2.0
+    spectrum = _one_sided(np.abs(np.fft.rfft(w * (x - x.mean()))) / w.sum(), x.size)
     return np.fft.rfftfreq(x.size, dt), spectrum
+
+
+def _one_sided(spectrum, n):
+    """Fold the rfft of n samples into one side: every bin doubled but DC and (n even)
+    Nyquist."""
+    spectrum[1:] *= 2.0
+    if n % 2 == 0:
+        spectrum[-1] /= 2.0
+    return spectrum
 
 
 def dominant_frequency(f, amplitude, f_min=0.0):
@@ -102,10 +108,7 @@ def band_rms(x, dt, f_low, f_high):
     """
     x = np.asarray(x, dtype=float)
     n = x.size
-    spectrum = np.abs(np.fft.rfft(x - x.mean())) ** 2 / (n * n)
-    spectrum[1:] *= 2.0
-    if n % 2 == 0:
-        spectrum[-1] /= 2.0
+    spectrum = _one_sided(np.abs(np.fft.rfft(x - x.mean())) ** 2 / (n * n), n)
     f = np.fft.rfftfreq(n, dt)
     return float(np.sqrt(spectrum[(f >= f_low) & (f <= f_high)].sum()))
 

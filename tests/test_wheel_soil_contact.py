@@ -193,29 +193,27 @@ def central_difference(m, state, index, field, h=1e-8):
     return (getattr(m.evaluate(*up), field) - getattr(m.evaluate(*down), field)) / (2 * h)
 
 
-def test_linearization_equals_finite_differences():
-    rng = random.Random(11)
-    for soil in SOIL_SETS.values():
-        for include in (True, False):
-            m = model(soil, include_bulldozing=include)
-            for state in random_states(rng, 150):
-                f = m.evaluate(*state)
-                for output, field, index, sign in LINEARIZATION:
-                    numeric = sign * central_difference(m, state, index, field)
-                    assert getattr(f, output) == pytest.approx(numeric, rel=1e-4, abs=1e-3), \
-                        (output, state)
-
-
-def test_linearization_of_the_chevron_wheel_equals_finite_differences():
-    rng = random.Random(12)
-    chevron = dataclasses.replace(WHEEL, vane_sweep=math.radians(30.0), row_phase=0.1)
-    m = WheelSoilModel(chevron, LRV, 5.0, 0.01)
-    for state in random_states(rng, 100):
+def assert_linearization_is_the_finite_differences(m, states):
+    for state in states:
         f = m.evaluate(*state)
         for output, field, index, sign in LINEARIZATION:
             numeric = sign * central_difference(m, state, index, field)
             assert getattr(f, output) == pytest.approx(numeric, rel=1e-4, abs=1e-3), \
                 (output, state)
+
+
+def test_linearization_equals_finite_differences():
+    rng = random.Random(11)
+    for soil in SOIL_SETS.values():
+        for include in (True, False):
+            assert_linearization_is_the_finite_differences(
+                model(soil, include_bulldozing=include), random_states(rng, 150))
+
+
+def test_linearization_of_the_chevron_wheel_equals_finite_differences():
+    chevron = dataclasses.replace(WHEEL, vane_sweep=math.radians(30.0), row_phase=0.1)
+    assert_linearization_is_the_finite_differences(WheelSoilModel(chevron, LRV, 5.0, 0.01),
+                                                   random_states(random.Random(12), 100))
 
 
 def test_tangential_linearization_at_the_working_point():
