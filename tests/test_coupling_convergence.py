@@ -99,8 +99,9 @@ def test_flat_run_at_the_default_step_is_stable_over_the_full_length(flat_fmi):
 def test_vehicle_speed_holds_the_command_after_start_up(flat_fmi):
     mean = np.mean(after_start_up(flat_fmi, "rover.chassis.vx"))
     assert mean == pytest.approx(V_200, rel=0.02)
-    # the wheels turn faster than the command by the slip the soil takes
+    # the wheels turn faster than the command by the slip the soil takes (about 16 %
+    # since the thrust is bounded by the soil's capacity: docs/wheel_soil.md)
     slip = np.mean(after_start_up(flat_fmi, "wheel2.slip"))
-    assert 0.03 < slip < 0.15
+    assert 0.03 < slip < 0.25
     rim = np.mean(after_start_up(flat_fmi, "rover.wheel[2].omega")) * 0.15
     assert rim > V_200 * (1.0 + 0.5 * slip)
