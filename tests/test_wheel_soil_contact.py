@@ -32,7 +32,7 @@ def at_slip(m, slip, angle=0.0, sinkage=Z0, speed=V):
 
 
 def peak(forces):
-    return forces.thrust_passive + forces.thrust_shear + forces.thrust_friction
+    return forces.thrust_max
 
 
 def test_no_force_when_lifted():
@@ -78,6 +78,25 @@ def test_thrust_saturates_at_the_coulomb_maximum_for_short_shear_modulus():
     stiff = dataclasses.replace(LRV, K=1e-5)
     f = at_slip(model(stiff), 0.3)
     assert f.thrust == pytest.approx(peak(f), rel=2e-3)
+
+
+def test_maximum_thrust_never_exceeds_the_soil_shear_capacity():
+    """shear + N tan(phi): the soil between the vanes shearing along the tips carries
+    the whole normal load; the vane mechanism may be weaker, never stronger."""
+    rng = random.Random(4)
+    for soil in SOIL_SETS.values():
+        m = model(soil)
+        capped = free = 0
+        for state in random_states(rng, 400):
+            f = m.evaluate(*state)
+            capacity = f.thrust_shear + f.normal_force * math.tan(soil.phi)
+            assert f.thrust_max <= capacity * (1 + 1e-12)
+            assert abs(f.thrust) <= f.thrust_max
+            vanes = f.thrust_passive + f.thrust_shear + f.thrust_friction
+            assert f.thrust_max == pytest.approx(min(vanes, capacity), rel=1e-12)
+            capped += vanes > capacity
+            free += vanes < capacity
+        assert capped and free
 
 
 def test_braking_gives_negative_thrust_bounded_by_the_same_maximum():
@@ -174,17 +193,27 @@ def central_difference(m, state, index, field, h=1e-8):
     return (getattr(m.evaluate(*up), field) - getattr(m.evaluate(*down), field)) / (2 * h)
 
 
+def assert_linearization_is_the_finite_differences(m, states):
+    for state in states:
+        f = m.evaluate(*state)
+        for output, field, index, sign in LINEARIZATION:
+            numeric = sign * central_difference(m, state, index, field)
+            assert getattr(f, output) == pytest.approx(numeric, rel=1e-4, abs=1e-3), \
+                (output, state)
+
+
 def test_linearization_equals_finite_differences():
     rng = random.Random(11)
     for soil in SOIL_SETS.values():
         for include in (True, False):
-            m = model(soil, include_bulldozing=include)
-            for state in random_states(rng, 150):
-                f = m.evaluate(*state)
-                for output, field, index, sign in LINEARIZATION:
-                    numeric = sign * central_difference(m, state, index, field)
-                    assert getattr(f, output) == pytest.approx(numeric, rel=1e-4, abs=1e-3), \
-                        (output, state)
+            assert_linearization_is_the_finite_differences(
+                model(soil, include_bulldozing=include), random_states(rng, 150))
+
+
+def test_linearization_of_the_chevron_wheel_equals_finite_differences():
+    chevron = dataclasses.replace(WHEEL, vane_sweep=math.radians(30.0), row_phase=0.1)
+    assert_linearization_is_the_finite_differences(WheelSoilModel(chevron, LRV, 5.0, 0.01),
+                                                   random_states(random.Random(12), 100))
 
 
 def test_tangential_linearization_at_the_working_point():

@@ -2,10 +2,11 @@
 WheelSoilModel.evaluate in Python: bit-identical results over states that take every
 branch (no contact, contact, the sinkage limit, driving and braking, the slip and
 travel regularisations near rest, the series form of the Janosi mobilisation at zero
-slip, a rising wheel whose damping factor goes negative, steep slopes, bulldozing on and
+slip, the vane mechanism and the soil's capacity governing the maximum thrust, a rising wheel whose damping factor goes negative, steep slopes, bulldozing on and
 off, both soil sets); the FMU carries and loads it; a required but missing library is
 an error that names it."""
 import ctypes
+import dataclasses
 import math
 import random
 import zipfile
@@ -20,8 +21,9 @@ from wheel_soil.geometry import VaneWheel
 from wheel_soil.soils import SOIL_SETS
 from wheel_soil.WheelSoil import GEOMETRY
 
-#: The FMU's default wheel.
+#: The FMU's default wheel (chevron, mirror rows), and straight vanes in staggered rows.
 WHEEL = VaneWheel(**{field: start for field, start, *_ in GEOMETRY})
+STAGGERED = dataclasses.replace(WHEEL, vane_sweep=0.0, row_phase=0.2)
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -58,9 +60,10 @@ def evaluate(model, state):
 
 @pytest.mark.parametrize("soil", sorted(SOIL_SETS))
 @pytest.mark.parametrize("bulldozing", (False, True))
-def test_compiled_evaluation_equals_python_bit_for_bit(soil, bulldozing):
-    compiled = WheelSoilModel(WHEEL, SOIL_SETS[soil], 5.0, 0.01, bulldozing, native=True)
-    python = WheelSoilModel(WHEEL, SOIL_SETS[soil], 5.0, 0.01, bulldozing, native=False)
+@pytest.mark.parametrize("wheel", (WHEEL, STAGGERED), ids=("chevron", "staggered"))
+def test_compiled_evaluation_equals_python_bit_for_bit(soil, bulldozing, wheel):
+    compiled = WheelSoilModel(wheel, SOIL_SETS[soil], 5.0, 0.01, bulldozing, native=True)
+    python = WheelSoilModel(wheel, SOIL_SETS[soil], 5.0, 0.01, bulldozing, native=False)
     assert compiled.native and not python.native
     rng = random.Random(7)
     seen = set()
@@ -77,8 +80,12 @@ def test_compiled_evaluation_equals_python_bit_for_bit(soil, bulldozing):
                 seen.add("negative damping factor")
             if abs(reference[16]) < 1e-4:
                 seen.add("zero slip")
+            vanes = reference[19] + reference[21]
+            if vanes > 0.0:
+                seen.add("soil capacity" if reference[22] < reference[20] + vanes
+                         else "vane mechanism")
     assert seen == {"sinkage limit", "no contact", "contact", "negative damping factor",
-                    "zero slip"}
+                    "zero slip", "soil capacity", "vane mechanism"}
 
 
 def test_the_sinkage_limit_message_is_the_same():

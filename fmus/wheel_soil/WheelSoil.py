@@ -27,6 +27,12 @@ GEOMETRY = (
      "vane inclination from the wheel radius, positive tip leading (forward-bent; "
      "value not in the paper)"),
     ("vane_thickness", 0.004, "m", "arc length of a vane tip on the tip circle (not in the paper)"),
+    ("vane_sweep", math.radians(30.0), "rad",
+     "chevron sweep: angle of a vane with the wheel axis in plan view, in [0, pi/2) "
+     "(paper: a reversed eight, angle not given; 30 deg our choice)"),
+    ("row_phase", 0.0, "rad",
+     "rotation of each further vane row against the first (0: mirror-image rows, the "
+     "paper's reversed eight)"),
 )
 
 #: (min, max) of the geometry parameters: the closure of their valid ranges
@@ -34,7 +40,8 @@ GEOMETRY = (
 HALF_PI = 0.5 * math.pi
 GEOMETRY_BOUNDS = {"diameter": (0.0, None), "width": (0.0, None), "vane_width": (0.0, None),
                    "vane_height": (0.0, None), "vane_count": (1, None), "vane_rows": (1, None),
-                   "vane_angle": (-HALF_PI, HALF_PI), "vane_thickness": (0.0, None)}
+                   "vane_angle": (-HALF_PI, HALF_PI), "vane_thickness": (0.0, None),
+                   "vane_sweep": (0.0, HALF_PI), "row_phase": (None, None)}
 #: Upper bounds of the soil parameters (all have the lower bound 0; soils.check_soil).
 SOIL_MAX = {"n": 3.0, "phi": HALF_PI, "delta": HALF_PI}
 
@@ -96,9 +103,11 @@ OUTPUTS = (
     ("normal_force", "normal_force", "N", "soil reaction along the ground normal"),
     ("thrust", "thrust", "N", "mobilised vane thrust along the ground tangent"),
     ("thrust_max.passive", "thrust_passive", "N",
-     "horizontal passive earth pressure part of the maximum thrust"),
+     "horizontal passive earth pressure part of the vane mechanism"),
     ("thrust_max.shear", "thrust_shear", "N", "side and bottom shear part of the maximum thrust"),
-    ("thrust_max.friction", "thrust_friction", "N", "bottom friction part of the maximum thrust"),
+    ("thrust_max.friction", "thrust_friction", "N", "bottom friction part of the vane mechanism"),
+    ("thrust_max.total", "thrust_max", "N",
+     "maximum thrust: shear + min(passive + friction, normal_force tan(soil.phi))"),
     ("resistance.compaction", "resistance_compaction", "N",
      "Bekker compaction resistance (positive against forward travel)"),
     ("resistance.bulldozing", "resistance_bulldozing", "N",

@@ -15,14 +15,16 @@
 /* Mirrors wheel_soil.soil_native.Core (ctypes): the plain-float copies that
  * WheelSoilModel keeps for its per-step code. */
 typedef struct {
-    double radius, rim_radius, pitch, tip_half_angle, vane_width, vane_rows;
-    double damping, v_min, kp, along_ground, cohesive_passive;
+    double radius, rim_radius, pitch, vane_width, vane_rows, wedge_ratio;
+    double damping, v_min, kp, along_ground, cohesive_passive, capacity_ratio;
     double n, kc, kphi, c, K, gamma, mu_m;
     long bulldozing;   /* 1: the six bulldozing terms below are used */
     double tan_phi, cohesive, frictional, l0_ratio, end_gamma, end_c;
+    long element_count;      /* geometry.tread: (shift, half-angle, weight) triples */
+    const double* elements;
 } Core;
 
-enum { OUT_SIZE = 26 };
+enum { OUT_SIZE = 27 };
 
 /* Python's float modulo (the result takes the sign of the divisor) */
 static double py_mod(double x, double y) {
@@ -35,59 +37,97 @@ static double py_mod(double x, double y) {
     return mod;
 }
 
-/* geometry.engagement: writes reach, rate, sum_h, sum_h2, max_h, dsum_h, dsum_h2, dmax_h */
+/* bekker.contact_length: returns l, writes dl/dz */
+static double contact_length(double sinkage, double radius, double* dl_dz) {
+    *dl_dz = radius / sqrt(sinkage * (2.0 * radius - sinkage));
+    return 2.0 * radius * asin(sqrt(0.5 * sinkage / radius));
+}
+
+/* geometry.nearest_vane_offset */
+static double nearest_vane_offset(double angle, double slope, double pitch) {
+    double offset = py_mod(-angle - slope, pitch);
+    return offset >= 0.5 * pitch ? offset - pitch : offset;
+}
+
+/* geometry.engagement: writes reach, rate, sum_h, sum_h2, max_h, sum_hq, dsum_h, dsum_h2,
+ * dmax_h, dsum_hq */
 static void engagement(const Core* p, double angle, double slope, double clearance,
                        double* e) {
     double radius = p->radius, rim_radius = p->rim_radius, pitch = p->pitch;
-    double tip_half_angle = p->tip_half_angle;
-    double offset0 = py_mod(-angle - slope, pitch);               /* nearest_vane_offset */
-    double first = offset0 >= 0.5 * pitch ? offset0 - pitch : offset0;
-    double excess = fabs(first) - tip_half_angle;
-    double reach, rate;
-    if (excess > 0.0) {
-        reach = radius * cos(excess);
-        rate = copysign(radius * sin(excess), first);
-    } else {
-        reach = radius;
-        rate = 0.0;
+    double wedge_ratio = p->wedge_ratio;
+    const double* elements = p->elements;
+    long count = p->element_count;
+    double reach = rim_radius, rate = 0.0;
+    for (long i = 0; i < count; ++i) {                           /* element_reach */
+        double first = nearest_vane_offset(angle + elements[3 * i], slope, pitch);
+        double excess = fabs(first) - elements[3 * i + 1];
+        double element, element_rate;
+        if (excess > 0.0) {
+            element = radius * cos(excess);
+            element_rate = copysign(radius * sin(excess), first);
+        } else {
+            element = radius;
+            element_rate = 0.0;
+        }
+        if (element > reach) {
+            reach = element;
+            rate = element_rate;
+        }
     }
-    if (reach <= rim_radius) {
-        reach = rim_radius;
-        rate = 0.0;
-    }
-    double sum_h = 0.0, sum_h2 = 0.0, max_h = 0.0, dsum_h = 0.0, dsum_h2 = 0.0, dmax_h = 0.0;
-    if (clearance < radius) {
+    double sum_h = 0.0, sum_h2 = 0.0, max_h = 0.0, sum_hq = 0.0;
+    double dsum_h = 0.0, dsum_h2 = 0.0, dmax_h = 0.0, dsum_hq = 0.0;
+    if (clearance < radius && reach > clearance) {
         double ratio = clearance / radius;
-        double limit = (ratio > -1.0 ? acos(ratio) : M_PI) + tip_half_angle;
+        double wet = ratio > -1.0 ? acos(ratio) : M_PI;
         int rim_wet = rim_radius > clearance;
-        long k_first = (long)ceil((-limit - first) / pitch);
-        long k_last = (long)floor((limit - first) / pitch);
-        for (long k = k_first; k <= k_last; ++k) {
-            double offset = first + (double)k * pitch;
-            double arc = fabs(offset) - tip_half_angle;
-            double tip_depth = (arc > 0.0 ? radius * cos(arc) : radius) - clearance;
-            if (tip_depth <= 0.0) continue;
-            double root_depth = rim_wet ? rim_radius * cos(offset) - clearance : -1.0;
-            double height, growth;
-            if (root_depth > 0.0) {
-                height = tip_depth - root_depth;
-                growth = 0.0;
-            } else {
-                height = tip_depth;
-                growth = 1.0;
-            }
-            sum_h += height;
-            sum_h2 += height * height;
-            dsum_h += growth;
-            dsum_h2 += 2.0 * height * growth;
-            if (height > max_h) {
-                max_h = height;
-                dmax_h = growth;
+        double dl_dz;
+        double length = contact_length(reach - clearance, radius, &dl_dz);
+        double loaded = length / radius;
+        for (long i = 0; i < count; ++i) {
+            double half_angle = elements[3 * i + 1], weight = elements[3 * i + 2];
+            double first = nearest_vane_offset(angle + elements[3 * i], slope, pitch);
+            double limit = wet + half_angle;
+            long k_first = (long)ceil((-limit - first) / pitch);
+            long k_last = (long)floor((limit - first) / pitch);
+            for (long k = k_first; k <= k_last; ++k) {
+                double offset = first + (double)k * pitch;
+                double arc = fabs(offset) - half_angle;
+                double tip_depth = (arc > 0.0 ? radius * cos(arc) : radius) - clearance;
+                if (tip_depth <= 0.0) continue;
+                double root_depth = rim_wet ? rim_radius * cos(offset) - clearance : -1.0;
+                double height, growth;
+                if (root_depth > 0.0) {
+                    height = tip_depth - root_depth;
+                    growth = 0.0;
+                } else {
+                    height = tip_depth;
+                    growth = 1.0;
+                }
+                sum_h += weight * height;
+                sum_h2 += weight * (height * height);
+                dsum_h += weight * growth;
+                dsum_h2 += weight * (2.0 * height * growth);
+                if (height > max_h) {
+                    max_h = height;
+                    dmax_h = growth;
+                }
+                double behind = offset - pitch;
+                double strip = radius * ((offset < loaded ? offset : loaded)
+                                         - (behind > 0.0 ? behind : 0.0));
+                if (strip > 0.0) {
+                    if (strip < wedge_ratio * height) {
+                        sum_hq += weight * (strip / wedge_ratio);
+                        if (offset >= loaded) dsum_hq += weight * (dl_dz / wedge_ratio);
+                    } else {
+                        sum_hq += weight * height;
+                        dsum_hq += weight * growth;
+                    }
+                }
             }
         }
     }
-    e[0] = reach; e[1] = rate; e[2] = sum_h; e[3] = sum_h2; e[4] = max_h;
-    e[5] = dsum_h; e[6] = dsum_h2; e[7] = dmax_h;
+    e[0] = reach; e[1] = rate; e[2] = sum_h; e[3] = sum_h2; e[4] = max_h; e[5] = sum_hq;
+    e[6] = dsum_h; e[7] = dsum_h2; e[8] = dmax_h; e[9] = dsum_hq;
 }
 
 /* kinematics.slip: returns s, writes ds/dv_ground and ds/drolling */
@@ -126,7 +166,7 @@ static double janosi(double x, double* dj_dx) {
 }
 
 /*
- * One evaluation: state = z, vx, vz, omega, angle, ground height, slope. out: the 26
+ * One evaluation: state = z, vx, vz, omega, angle, ground height, slope. out: the 27
  * fields of ContactForces in their order. Returns 0, or 1 when the sinkage reaches the
  * wheel radius (out[15] holds the sinkage; the caller raises SinkageOutOfRange).
  */
@@ -138,10 +178,10 @@ int wheel_soil_evaluate(const Core* p, const double* state, double* out) {
     double clearance = (z - ground_height) * cos_s;
     double v_normal = vz * cos_s - vx * sin_s;
     double v_tangent = vx * cos_s + vz * sin_s;
-    double e[8];
+    double e[10];
     engagement(p, angle, slope, clearance, e);
     double contact = e[0], contact_rate = e[1], sum_h = e[2], sum_h2 = e[3], max_h = e[4];
-    double dsum_h = e[5], dsum_h2 = e[6], dmax_h = e[7];
+    double sum_hq = e[5], dsum_h = e[6], dsum_h2 = e[7], dmax_h = e[8], dsum_hq = e[9];
     double rolling = contact * omega;
     double ds_dvt, ds_drolling;
     double s = slip(rolling, v_tangent, p->v_min, &ds_dvt, &ds_drolling);
@@ -149,7 +189,7 @@ int wheel_soil_evaluate(const Core* p, const double* state, double* out) {
     for (int i = 0; i < OUT_SIZE; ++i) out[i] = 0.0;
     out[15] = sinkage;
     out[16] = s;
-    out[25] = contact;
+    out[26] = contact;
     if (sinkage <= 0.0) return 0;
     if (sinkage >= radius) return 1;
     double diameter = 2.0 * radius;
@@ -166,22 +206,30 @@ int wheel_soil_evaluate(const Core* p, const double* state, double* out) {
     } else {
         normal = dn_dz = dn_dvn = dn_dw = 0.0;
     }
-    double length = 2.0 * radius * asin(sqrt(0.5 * sinkage / radius));  /* contact_length */
-    double dl_dz = radius / sqrt(sinkage * (2.0 * radius - sinkage));
+    double dl_dz;
+    double length = contact_length(sinkage, radius, &dl_dz);
     double surcharge = normal / (b0 * length);
     double dq_dz = (dn_dz / b0 - surcharge * dl_dz) / length;
     double kp = p->kp, along = p->along_ground;
-    double passive = b0 * along * (0.5 * p->gamma * kp * sum_h2
-                                   + (2.0 * p->c * sqrt(kp) + surcharge * kp) * sum_h);
+    double passive = b0 * along * (0.5 * p->gamma * kp * sum_h2 + 2.0 * p->c * sqrt(kp) * sum_h
+                                   + surcharge * kp * sum_hq);
     double dpassive_dz = b0 * along * (0.5 * p->gamma * kp * dsum_h2
-                                       + (p->cohesive_passive + surcharge * kp) * dsum_h
-                                       + kp * sum_h * dq_dz);
+                                       + p->cohesive_passive * dsum_h
+                                       + surcharge * kp * dsum_hq + kp * sum_hq * dq_dz);
     double shear = p->c * length * (b0 + 2.0 * rows * max_h);
     double dshear_dz = p->c * (dl_dz * (b0 + 2.0 * rows * max_h) + 2.0 * rows * length * dmax_h);
     double friction = p->mu_m * normal;
-    double peak = passive + shear + friction;
-    double dpeak_dz = dpassive_dz + dshear_dz + p->mu_m * dn_dz;
-    double dpeak_dn = along * kp * sum_h / length + p->mu_m;
+    double frictional = normal * p->capacity_ratio;                       /* vane_mechanism_limit */
+    double peak, dpeak_dz, dpeak_dn;
+    if (passive + friction < frictional) {
+        peak = shear + (passive + friction);
+        dpeak_dz = dshear_dz + (dpassive_dz + p->mu_m * dn_dz);
+        dpeak_dn = along * kp * sum_hq / length + p->mu_m;
+    } else {
+        peak = shear + frictional;
+        dpeak_dz = dshear_dz + p->capacity_ratio * dn_dz;
+        dpeak_dn = p->capacity_ratio;
+    }
     double sign = copysign(1.0, rolling - v_tangent);                     /* thrust_sign */
     double dj_dx;
     double mobilised = janosi(fabs(s) * length / p->K, &dj_dx);
@@ -244,8 +292,9 @@ int wheel_soil_evaluate(const Core* p, const double* state, double* out) {
     out[19] = passive;
     out[20] = shear;
     out[21] = friction;
-    out[22] = direction * compaction;
-    out[23] = direction * bulldozing;
-    out[24] = pull;
+    out[22] = peak;
+    out[23] = direction * compaction;
+    out[24] = direction * bulldozing;
+    out[25] = pull;
     return 0;
 }
