@@ -89,8 +89,14 @@ def test_fmu_runs_in_a_bare_c_host_with_fmpys_numbers(bare_host, unzipped, model
 def test_bare_host_exits_cleanly_five_times_in_a_row(bare_host, unzipped):
     """TerrainProfile crashed at exit in 7 of 10 runs of the Compliance Checker (heap
     corruption in Py_FinalizeEx on pythonfmu's interpreter thread) before the shim owned
-    the interpreter."""
-    codes = [run_bare(bare_host, unzipped, "TerrainProfile").returncode for _ in range(5)]
+    the interpreter, and aborted at exit in every run that found no compiled modules in
+    the FMU ("free(): corrupted unsorted chunks": pythonfmu's state object released
+    twice) before the shim released it first. Each run here starts cold."""
+    codes = []
+    for _ in range(5):
+        for cache in unzipped["TerrainProfile"][0].rglob("__pycache__"):
+            shutil.rmtree(cache)
+        codes.append(run_bare(bare_host, unzipped, "TerrainProfile").returncode)
     assert codes == [0] * 5
 
 

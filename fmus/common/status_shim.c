@@ -20,7 +20,9 @@
  *     that one instance: fmi2Error now, fmi2Error for every later call, and no call
  *     into the released core instance, not even fmi2FreeInstance;
  *   - gives back the reference to the model module's globals that pythonfmu 0.7.0
- *     drops in every fmi2Instantiate (see balance_module_globals).
+ *     drops in every fmi2Instantiate (see balanceModuleGlobals), and releases its
+ *     interpreter-state object before exit so that it is released once, not twice
+ *     (see releaseCoreStateEarly).
  * The message text is forwarded as "%s" data, never as a format string.
  */
 #ifdef _WIN32
@@ -147,6 +149,34 @@ static int findFolders(void) {
            (int)sizeof(resourceFolder);
 }
 
+#ifndef _WIN32
+/*
+ * pythonfmu 0.7.0 (linux64) releases its interpreter-state object twice at exit: the
+ * global std::shared_ptr<PyState> is destroyed by its exit handler, and then the
+ * library's destructor function (onLibraryUnload -> finalizePythonInterpreter) assigns
+ * nullptr to that destroyed shared_ptr, which releases the control block a second time:
+ * it decrements a counter inside freed memory (valgrind: "invalid read ... inside a block
+ * of size 128 free'd" in finalizePythonInterpreter, allocated by createInstance). Where
+ * the freed block lies in a malloc bin, that write breaks the bin's links, and a later
+ * free at exit aborts ("free(): corrupted unsorted chunks", "corrupted double-linked
+ * list", in libgfortran's close_units): every cold run of TerrainProfile in a C host, a
+ * few percent of fmpy processes. Releasing it once, in the right order, is calling
+ * finalizePythonInterpreter before the shared_ptr's exit handler runs: an exit handler
+ * registered after the core is loaded runs before the core's own (they run in reverse
+ * order of registration), and also when the host unloads this library. The second
+ * release then finds an empty shared_ptr and does nothing. (On win64 the core's DllMain
+ * runs before its static destructors, the right order already.)
+ */
+static void (*finalizeCore)(void);
+
+static void releaseCoreState(void) { finalizeCore(); }
+
+static void releaseCoreStateEarly(void) {
+    *(void**)&finalizeCore = librarySymbol(core.handle, "finalizePythonInterpreter");
+    if (finalizeCore) atexit(releaseCoreState);
+}
+#endif
+
 static int loadCore(void) {
     if (core.handle) return 1;
     char path[PATH_MAX];
@@ -181,6 +211,9 @@ static int loadCore(void) {
     LOAD(doStep, "fmi2DoStep")
     LOAD(getRealStatus, "fmi2GetRealStatus")
 #undef LOAD
+#ifndef _WIN32
+    releaseCoreStateEarly();
+#endif
     return 1;
 }
 
