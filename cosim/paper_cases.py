@@ -131,9 +131,15 @@ def lines_table(rows):
             f"{s['dominant_frequency_is']} | {s['vane_line_hz']:.3g}: {mg['vane']:.2f} | "
             f"{mg['vane x2']:.2f} / {mg['vane x3']:.2f} | {s['bounce_mode_hz']:.3g}: "
             f"{mg['bounce']:.2f} | {s['terrain_band_hz'][0]:.3g} .. "
-            f"{s['terrain_band_hz'][1]:.3g} | {1e3 * s['terrain_band_rms_g']:.3f} | "
-            f"{1e3 * s['above_band_rms_g']:.2f} |")
+            f"{s['terrain_band_hz'][1]:.3g} | {_mg(s['terrain_band_rms_g'], '.3f')} | "
+            f"{_mg(s['above_band_rms_g'], '.2f')} |")
     return "\n".join(lines) + "\n"
+
+
+def _mg(value_g, spec):
+    """A value in g as mg for the table; a dash where there is none (a rover that did
+    not move has no terrain band)."""
+    return "-" if value_g is None else format(1e3 * value_g, spec)
 
 
 def main(argv=None):

@@ -86,17 +86,22 @@ def spectrum_figures(result, mask, f, amp):
     az = result["rover.chassis.az"][mask]
     in_band = (f >= band[0]) & (f <= band[1])
     dominant = analysis.dominant_frequency(f, amp)
-    return {
+    figures = {
         "dominant_frequency_is": analysis.identify(dominant, lines, band),
         "vane_line_hz": vane_hz,
         "bounce_mode_hz": bounce_hz,
         "lines": lines,
         "terrain_band_hz": band,
-        "terrain_band_rms_g": analysis.band_rms(az, dt, *band) / analysis.G0,
-        "terrain_band_peak_hz": float(f[in_band][np.argmax(amp[in_band])]),
-        "terrain_band_peak_g": float(np.max(amp[in_band])) / analysis.G0,
-        "above_band_rms_g": analysis.band_rms(az, dt, band[1], np.inf) / analysis.G0,
+        "terrain_band_rms_g": None, "terrain_band_peak_hz": None, "terrain_band_peak_g": None,
+        "above_band_rms_g": None,
     }
+    if speed > 0.0 and in_band.any():  # a rover that did not move has no terrain band
+        figures.update(
+            terrain_band_rms_g=analysis.band_rms(az, dt, *band) / analysis.G0,
+            terrain_band_peak_hz=float(f[in_band][np.argmax(amp[in_band])]),
+            terrain_band_peak_g=float(np.max(amp[in_band])) / analysis.G0,
+            above_band_rms_g=analysis.band_rms(az, dt, band[1], np.inf) / analysis.G0)
+    return figures
 
 
 def analysis_window(result):

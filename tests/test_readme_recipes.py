@@ -47,7 +47,7 @@ def test_ecos_and_libcosim_recipes(tmp_path):
         header = [h.strip() for h in f.readline().split(",")]
     data = np.loadtxt(tmp_path / "rover.csv", delimiter=",", skiprows=1, ndmin=2)
     z = data[:, header.index("rover::chassis.z[REAL]")]
-    assert len(z) >= 400 and np.all(z != 0.0)
+    assert len(z) == 200 and np.all(z != 0.0)  # 1 s at the archive's 0.005 s
 
     libcosim = shortened(recipe("libcosim"), "range(43_200)", "range(200)")
     proc = bash(libcosim, tmp_path)

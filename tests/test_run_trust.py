@@ -111,12 +111,13 @@ def test_full_disk_leaves_the_earlier_run_and_exits_1(tmp_path, monkeypatch, cap
     out.mkdir()
     (out / "summary.json").write_text('{"earlier": true}')
 
-    def full(*args, **kwargs):
-        raise OSError(errno.ENOSPC, "No space left on device", "forces.png")
-    monkeypatch.setattr(results, "write_plots", full)
+    def full(*args, **kwargs):  # (the CSV: the plots are drawn in another process)
+        raise OSError(errno.ENOSPC, "No space left on device", "timeseries.csv")
+    monkeypatch.setattr(results, "write_csv", full)
     assert run_module.main([*SHORT, "--direct", "--out", str(out)]) == 1
     err = capsys.readouterr().err
-    assert err.startswith("error: No space left on device: forces.png") and err.count("\n") == 1
+    assert err.startswith("error: No space left on device: timeseries.csv") and \
+        err.count("\n") == 1
     assert sorted(p.name for p in out.iterdir()) == ["summary.json"]
     assert summary_of(out) == {"earlier": True}
     assert leftovers(tmp_path) == []
