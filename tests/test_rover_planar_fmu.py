@@ -209,3 +209,20 @@ def test_two_fmu_instances_are_independent(fmu):
     finally:
         a.inst.close()
         b.inst.close()
+
+
+def test_a_huge_communication_step_is_refused_at_once():
+    """Issue 15: doStep(1e6 s) kept the rover busy for minutes (5e8 internal steps)
+    before it discarded; it is an fmi2Error naming the limit, before any work."""
+    import time
+    inst = FmuInstance(ensure_fmu("RoverPlanar"), "huge_step")
+    try:
+        inst.initialize()
+        start = time.perf_counter()
+        with pytest.raises(FmuCallError) as err:
+            inst.step(0.0, 1e6)
+        assert time.perf_counter() - start < 2.0
+        assert err.value.status == 3  # fmi2Error
+        assert "communication step size 1e+06 s is out of range: at most 1 s" in str(err.value)
+    finally:
+        inst.close()

@@ -43,6 +43,10 @@ LOAD_STARTS = {"z0": 0.15}
 
 #: Default speed command: 200 m/h (the paper's straight-driving speed) [m/s].
 SPEED_200_M_PER_H = 200.0 / 3600.0
+#: Longest communication step [s] a doStep accepts: beyond it the step would only run
+#: the internal integrator for minutes (h / step.internal internal steps) towards a result
+#: the held soil-load expansion cannot make right (coupled runs use 5 to 20 ms).
+MAX_COMMUNICATION_STEP = 1.0
 WHEEL_IDS = (1, 2, 3)
 WHEEL_OUTPUTS = (("x", "m", "wheel centre x"), ("z", "m", "wheel centre z"),
                  ("vx", "m/s", "wheel centre velocity x"),
@@ -179,6 +183,11 @@ class RoverPlanar(LunarSlave):
                 for name, *_ in table}
 
     def step(self, t, h):
+        if h > MAX_COMMUNICATION_STEP:
+            raise ValueError(f"communication step size {h:g} s is out of range: at most "
+                             f"{MAX_COMMUNICATION_STEP:g} s (the soil loads are expanded "
+                             "about the start of a step; coupled runs use 5 to 20 ms, "
+                             "docs/architecture.md)")
         if self._blow_up is not None:
             raise ValueError(f"the model state is invalid since the blow-up at {self._blow_up}; "
                              "the instance cannot be stepped again")
