@@ -38,7 +38,7 @@ scipy.interpolate.PchipInterpolator to the last bit, the clamped spline as
 scipy.interpolate.CubicSpline to round-off.
 """
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from terrain_profile import obstacles, psd, synthesis
@@ -282,6 +282,8 @@ class Profile:
         RMS height of the section samples as delivered, about their mean [m].
     coefficients : tuple
         Per interval (a, b, c, d) of h = ((a t + b) t + c) t + d, t = x - x_k.
+    columns : numpy.ndarray
+        The same coefficients as four rows a, b, c, d (for :meth:`evaluate`, made once).
     """
 
     surface: str
@@ -292,6 +294,10 @@ class Profile:
     section_start: float
     rms: float
     coefficients: tuple
+    columns: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self):
+        object.__setattr__(self, "columns", np.asarray(self.coefficients).T)
 
     @property
     def knots(self):
@@ -352,7 +358,7 @@ class Profile:
         xq = np.clip(x, 0.0, self.x_end)
         i = np.minimum(((xq - self.x0) / self.dx).astype(int), len(self.coefficients) - 1)
         t = xq - (self.x0 + i * self.dx)
-        a, b, c, d = np.asarray(self.coefficients).T[:, i]
+        a, b, c, d = self.columns[:, i]
         height = ((a * t + b) * t + c) * t + d
         slope = np.arctan((3.0 * a * t + 2.0 * b) * t + c)
         before, after = x < 0.0, x > self.x_end

@@ -29,6 +29,7 @@ References
    of road unevenness by the contact patch).
 """
 import math
+from functools import lru_cache
 
 import numpy as np
 
@@ -58,6 +59,17 @@ def rim_angles(radius, spacing):
     return np.linspace(-THETA_MAX, THETA_MAX, 2 * per_side + 1)
 
 
+@lru_cache(maxsize=16)
+def _rim_grid(radius, spacing):
+    """(theta, its spacing, R sin theta, R cos theta) of :func:`rim_angles`, made once per
+    rim and profile (read-only arrays)."""
+    theta = rim_angles(radius, spacing)
+    arrays = (theta, radius * np.sin(theta), radius * np.cos(theta))
+    for a in arrays:
+        a.flags.writeable = False
+    return arrays[0], theta[1] - theta[0], arrays[1], arrays[2]
+
+
 def rim_contact(profile, x, radius):
     """Contact plane of a rigid rim of ``radius`` centred above each abscissa of ``x``.
 
@@ -85,10 +97,9 @@ def rim_contact(profile, x, radius):
     if radius == 0.0:
         height, slope = profile.evaluate(x)
         return height, slope, x.copy()
-    theta = rim_angles(radius, profile.dx)
-    step = theta[1] - theta[0]
-    reach = x[..., None] + radius * np.sin(theta)
-    rim = profile.evaluate(reach)[0] + radius * np.cos(theta)
+    theta, step, r_sin, r_cos = _rim_grid(radius, profile.dx)
+    reach = x[..., None] + r_sin
+    rim = profile.evaluate(reach)[0] + r_cos
     best = np.clip(np.argmax(rim, axis=-1), 1, theta.size - 2)
     lower, centre, upper = (np.take_along_axis(rim, (best + k)[..., None], axis=-1)[..., 0]
                             for k in (-1, 0, 1))
