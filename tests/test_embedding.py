@@ -142,6 +142,17 @@ def test_an_environment_without_the_requirements_is_passed_over(bare_host, unzip
     assert f"LUNAR_FMU_PYTHON: {empty}/bin/python cannot import pymunk" in proc.stderr
 
 
+def test_a_launcher_script_may_name_the_interpreter(bare_host, unzipped, tmp_path):
+    """LUNAR_FMU_PYTHON may name a launcher (a pyenv shim, a wrapper script) of a
+    Python that fits: the probe runs through it, and libpython is the interpreter's."""
+    launcher = tmp_path / "python-launcher"
+    launcher.write_text(f"#!/bin/sh\nexec {sys.executable} \"$@\"\n")
+    launcher.chmod(0o755)
+    proc = run_bare(bare_host, unzipped, "WheelSoil", {"LUNAR_FMU_PYTHON": str(launcher)})
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert f"{launcher} (LUNAR_FMU_PYTHON)" in proc.stderr
+
+
 def test_a_preloaded_libpython_is_used_and_finalisation_is_left_out(bare_host, unzipped):
     """The old recipe (LD_PRELOAD of libpython) still works: the shim initialises the
     preloaded library itself, so it is never finalised on pythonfmu's thread."""
