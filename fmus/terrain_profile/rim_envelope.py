@@ -101,8 +101,8 @@ def rim_contact(profile, x, radius):
     reach = x[..., None] + r_sin
     rim = profile.evaluate(reach)[0] + r_cos
     best = np.clip(np.argmax(rim, axis=-1), 1, theta.size - 2)
-    lower, centre, upper = (np.take_along_axis(rim, (best + k)[..., None], axis=-1)[..., 0]
-                            for k in (-1, 0, 1))
+    rows = np.indices(best.shape, sparse=True)
+    lower, centre, upper = (rim[(*rows, best + k)] for k in (-1, 0, 1))
     # vertex of the parabola through the three grid values around the best one
     curvature = lower - 2.0 * centre + upper
     shift = np.where(curvature < 0.0, 0.5 * (lower - upper) / np.where(
