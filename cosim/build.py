@@ -207,13 +207,12 @@ def _win64_shim(workdir):
     return out
 
 
-def embedded_python_record(requirements):
+def embedded_python_record(modules):
     """Text of ``resources/embedded_python.txt``: the Python version the FMU needs, the
-    interpreter it was built with and the modules it imports (read by
+    interpreter it was built with and the third-party ``modules`` it imports (read by
     fmus/common/python_embed.c to choose an interpreter in a host that is not Python)."""
-    modules = " ".join(line.split(">")[0].split("=")[0] for line in requirements.splitlines())
     return (f"version={sys.version_info[0]}.{sys.version_info[1]}\n"
-            f"executable={sys.executable}\nmodules={modules}\n")
+            f"executable={sys.executable}\nmodules={' '.join(modules)}\n")
 
 
 def native_sources(package_dir):
@@ -323,10 +322,21 @@ def _readme_html(readme, title):
             f"</style></head>\n<body>\n{content}\n</body></html>\n")
 
 
-def _requirements(package_dir):
+def _imported_modules(package_dir):
+    """The modules of REQUIREMENTS that a package's sources import."""
     sources = "\n".join(p.read_text(encoding="utf-8") for p in package_dir.rglob("*.py"))
-    return "".join(f"{req}\n" for mod, req in REQUIREMENTS.items()
-                   if re.search(rf"^\s*(import|from)\s+{mod}\b", sources, re.M))
+    return [mod for mod in REQUIREMENTS
+            if re.search(rf"^\s*(import|from)\s+{mod}\b", sources, re.M)]
+
+
+def _requirements_text(modules):
+    """Text of ``resources/requirements.txt`` (for ``pythonfmu deploy``) for ``modules``."""
+    return "".join(f"{REQUIREMENTS[mod]}\n" for mod in modules)
+
+
+def _requirements(package_dir):
+    """Text of ``resources/requirements.txt`` of a package."""
+    return _requirements_text(_imported_modules(package_dir))
 
 
 def build_fmu(name, script, dest):
@@ -343,7 +353,7 @@ def build_fmu(name, script, dest):
             canSerializeFMUstate=model_class.can_handle_state)
         shim = _shim_library(tmp)
         win64 = _win64_shim(tmp)
-        requirements = _requirements(script.parent)
+        modules = _imported_modules(script.parent)
         partial = tmp / f"{name}.fmu"
         with zipfile.ZipFile(raw) as src, zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as out:
             for item in src.infolist():
@@ -363,8 +373,8 @@ def build_fmu(name, script, dest):
                     continue
                 out.writestr(item.filename, data)
             out.writestr("documentation/index.html", _readme_html(script.parent / "readme.md", name))
-            out.writestr("resources/requirements.txt", requirements)
-            out.writestr("resources/embedded_python.txt", embedded_python_record(requirements))
+            out.writestr("resources/requirements.txt", _requirements_text(modules))
+            out.writestr("resources/embedded_python.txt", embedded_python_record(modules))
             for source in native_sources(script.parent):
                 library = _compile(source, tmp / source.with_suffix(LIBRARY_SUFFIX).name)
                 out.write(library, f"resources/{script.parent.name}/{library.name}")
