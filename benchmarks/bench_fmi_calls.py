@@ -1,13 +1,15 @@
-"""Cost of one FMI call as the master makes it, split into the host side (fmpy's ctypes
-call, our status shim, pythonfmu's C++ bridge building Python lists and calling the
-slave, its log-buffer check) and our Python (the FMU class's set_real / get_real /
-do_step with the same variables), measured side by side in one run:
+"""Cost of one FMI call as the master makes it, measured side by side in one run:
 
-- through FMI: cosim.master's FMI handle (the built FMUs, loaded with fmpy);
-- our Python: the FMU class's own set_real / get_real / do_step, the methods
-  pythonfmu's bridge calls, with the arguments it passes.
+- FMI, fast: cosim.master's FMI handle (the built FMUs, loaded with fmpy), with the
+  status shim's fast Real access (docs/interoperability.md): fmi2GetReal and fmi2SetReal
+  of inputs answered in C from the mirror of the Real variables;
+- FMI, Python: the same with LUNAR_FMU_FAST_ACCESS=0, every call through pythonfmu's C++
+  bridge (building Python lists, calling the model, checking its log buffer) into our
+  Python;
+- our Python: the FMU class's own set_real / get_real / do_step, the methods pythonfmu's
+  bridge calls, with the arguments it passes.
 
-The difference is what the FMI layer costs per call. The calls are those of one
+FMI, Python minus our Python is what pythonfmu's layer costs per call. The calls are those of one
 communication step of the default run, with its variable lists: per step the master
 makes 15 calls (set, step and get on the terrain, the three wheels and the rover).
 RoverPlanar's doStep is left out: its cost is its physics (the compiled internal-step
@@ -41,6 +43,8 @@ CALLS = (
     ("rover", "RoverPlanar", {}, master.ROVER_INPUTS,
      master.ROVER_RECORD + master.ROVER_QUERY + master.ROVER_WHEEL, False),
 )
+#: The environment variable that turns the shim's fast Real access off ("0").
+FAST_SWITCH = "LUNAR_FMU_FAST_ACCESS"
 #: Calls of each kind per communication step of the default run.
 PER_STEP = {"terrain": 1, "wheel1": 3, "rover": 1}
 
@@ -84,22 +88,36 @@ def calls(backend, name, fmu, parameters, inputs, outputs, stepped):
     return handle, functions
 
 
-def measure(spec, count, rounds):
-    """{call: (FMI us, Python us)}: medians over ``rounds`` of batches taken in turn
-    (FMI, then Python, for each call), so that both see the same machine load."""
-    fmi_handle, fmi = calls(master.FmiBackend(), *spec)
-    direct_handle, direct = calls(master.DirectBackend(), *spec)
+def fmi_calls(spec, fast):
+    """calls() through FMI with the shim's fast Real access on or off (it is chosen
+    when the instance leaves initialization mode)."""
+    before = os.environ.get(FAST_SWITCH)
+    os.environ[FAST_SWITCH] = "1" if fast else "0"
     try:
-        times = {call: ([], []) for call in fmi}
-        for _ in range(rounds):
-            for call in fmi:
-                times[call][0].append(batch(fmi[call], count))
-                times[call][1].append(batch(direct[call], count))
-        return {call: (statistics.median(f), statistics.median(p))
-                for call, (f, p) in times.items()}
+        return calls(master.FmiBackend(), *spec)
     finally:
-        fmi_handle.close()
-        direct_handle.close()
+        if before is None:
+            del os.environ[FAST_SWITCH]
+        else:
+            os.environ[FAST_SWITCH] = before
+
+
+def measure(spec, count, rounds):
+    """{call: (FMI fast us, FMI Python us, our Python us)}: medians over ``rounds`` of
+    batches taken in turn for each call, so that all see the same machine load."""
+    handles = [fmi_calls(spec, True), fmi_calls(spec, False),
+               calls(master.DirectBackend(), *spec)]
+    try:
+        times = {call: ([], [], []) for call in handles[0][1]}
+        for _ in range(rounds):
+            for call, columns in times.items():
+                for column, (_, functions) in zip(columns, handles):
+                    column.append(batch(functions[call], count))
+        return {call: tuple(statistics.median(c) for c in columns)
+                for call, columns in times.items()}
+    finally:
+        for handle, _ in handles:
+            handle.close()
 
 
 def main():
@@ -110,21 +128,22 @@ def main():
     ensure_all()
     print(f"per-call CPU time [us], median of {args.rounds} batches of {args.calls}, load average "
           f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
-    print(f"  {'instance':<8} {'call':<7} {'values':>6} {'FMI':>8} {'Python':>8} {'FMI layer':>9}")
-    per_step = {"FMI": 0.0, "Python": 0.0}
+    print(f"  {'instance':<8} {'call':<7} {'values':>6} {'FMI fast':>9} {'FMI Python':>10} "
+          f"{'our Python':>10} {'pythonfmu':>9}")
+    per_step = [0.0, 0.0, 0.0]
     for spec in CALLS:
         name, inputs, outputs = spec[0], spec[3], spec[4]
-        for call, (fmi, python) in measure(spec, args.calls, args.rounds).items():
+        for call, figures in measure(spec, args.calls, args.rounds).items():
+            fast, slow, python = figures
             size = {"set": len(inputs), "get": len(outputs), "doStep": ""}[call]
-            print(f"  {name:<8} {call:<7} {size:>6} {fmi:8.2f} {python:8.2f} "
-                  f"{fmi - python:9.2f}")
-            per_step["FMI"] += PER_STEP[name] * fmi
-            per_step["Python"] += PER_STEP[name] * python
-    print(f"one communication step's calls (rover doStep left out): {per_step['FMI']:.0f} us "
-          f"through FMI, {per_step['Python']:.0f} us of it our Python; the FMI layer "
-          f"{per_step['FMI'] - per_step['Python']:.0f} us, "
-          f"{(per_step['FMI'] - per_step['Python']) * 10821 / 1e6:.2f} s over the default "
-          "run's 10821 steps")
+            print(f"  {name:<8} {call:<7} {size:>6} {fast:9.2f} {slow:10.2f} {python:10.2f} "
+                  f"{slow - python:9.2f}")
+            per_step = [total + PER_STEP[name] * f for total, f in zip(per_step, figures)]
+    fast, slow, python = per_step
+    print(f"one communication step's calls (rover doStep left out): {fast:.0f} us through FMI "
+          f"with the fast Real access, {slow:.0f} us without ({python:.0f} us of it our "
+          f"Python, {slow - python:.0f} us pythonfmu's layer); the fast access saves "
+          f"{(slow - fast) * 10821 / 1e6:.2f} s over the default run's 10821 steps")
 
 
 if __name__ == "__main__":

@@ -16,8 +16,7 @@ def both_backends():
 def test_fmi_equals_direct_coupling(both_backends):
     fmi, direct = both_backends
     assert fmi.columns == direct.columns
-    assert fmi.data.shape == direct.data.shape
-    np.testing.assert_allclose(fmi.data, direct.data, rtol=1e-12, atol=1e-12)
+    assert np.array_equal(fmi.data, direct.data)  # bit for bit
 
 
 def test_time_is_step_index_times_step(both_backends):

@@ -16,12 +16,23 @@ status, so a logged error becomes fmi2Error, with the message in the host's log.
 
 Used without FMI (tests, the in-process coupling of ``cosim.direct``) the same checks
 raise :class:`FmuError`, and a discarded step makes ``do_step`` return False.
+
+Fast Real access. After exitInitializationMode the model attaches a mirror of its Real
+variables to its instance in the status shim (``lunarFastAttach``), which then answers
+fmi2GetReal and fmi2SetReal of inputs from it without calling Python (the shim's header
+"Fast Real access" has the rules). This class keeps the mirror exact: it reads the inputs
+the shim has set before it runs (:meth:`_pull`) and writes back every value a call
+changes (:meth:`_push`); the shared flags say when outputs are stale (``_stale``).
 """
 import ctypes
 import math
+import os
+import struct
+import sys
 import traceback
 from abc import abstractmethod
 from operator import itemgetter
+from pathlib import Path
 
 from pythonfmu import DefaultExperiment, Fmi2Slave
 from pythonfmu.enums import Fmi2Causality, Fmi2Status, Fmi2Variability
@@ -33,6 +44,18 @@ from pythonfmu.variables import Integer, Real
 #: archive declares (cosim/ssp/, docs/interoperability.md).
 SYSTEM_STOP_TIME = 216.0
 SYSTEM_STEP = 0.005
+
+
+#: Flags shared with the status shim (status_shim.c: FAST_ENABLED, FAST_DIRTY, FAST_STALE):
+#: the shim may answer; it has set inputs since the model last read them; outputs must be
+#: recomputed before they are read.
+ENABLED, DIRTY, STALE = 0, 1, 2
+#: What the shim may do with a value reference (status_shim.c: KIND_*): read it; set it
+#: (an input); setting it makes the outputs stale (an input of a model with feedthrough).
+KIND_READ, KIND_WRITE, KIND_FEED = 1, 2, 4
+#: The environment variable that turns the fast Real access off when it is "0" (every
+#: fmi2GetReal and fmi2SetReal then goes through pythonfmu into Python, as without it).
+FAST_SWITCH = "LUNAR_FMU_FAST_ACCESS"
 
 
 class FmuError(Exception):
@@ -84,6 +107,30 @@ def load_compiled(path, symbol, restype, required=None):
     return function
 
 
+def _layout(refs):
+    """struct.Struct reading the doubles at the value references ``refs`` (ascending)
+    from an array of doubles indexed by value reference (the others are skipped)."""
+    parts, at = ["="], 0
+    for ref in refs:
+        if ref > at:
+            parts.append(f"{8 * (ref - at)}x")
+        parts.append("d")
+        at = ref + 1
+    return struct.Struct("".join(parts))
+
+
+def _runs(refs):
+    """[(struct.Struct, byte offset, first, end)]: the contiguous runs of the value
+    references ``refs`` (ascending), each writing values[first:end] at its offset of an
+    array of doubles (pack_into writes a skip as zeros, so each run is packed alone)."""
+    runs, first = [], 0
+    for k in range(1, len(refs) + 1):
+        if k == len(refs) or refs[k] != refs[k - 1] + 1:
+            runs.append((struct.Struct(f"={k - first}d"), 8 * refs[first], first, k))
+            first = k
+    return runs
+
+
 def _reader(names):
     """values -> [values[n] for n in names], as one C-level itemgetter where there are
     two names or more (the list pythonfmu's binary expects)."""
@@ -116,13 +163,16 @@ class LunarSlave(Fmi2Slave):
         self._real_refs = set()
         self._int_refs = set()
         self._inputs = []
+        self._outputs = []
         self._parameters = []
         self._fixed_refs = set()  # value references of the fixed parameters
         self._feedthrough = False  # some output depends directly on an input
         self._failure = None
         self._initializing = False
         self._initialized = False  # exitInitializationMode has run
-        self._stale = False
+        self._flags = (ctypes.c_int * 3)()  # ENABLED, DIRTY, STALE; the shim's once attached
+        self._mirror = None  # the shim's Real values by value reference, once attached
+        self._all_reals = self._input_view = self._output_view = None  # views (_view) of it
         self._built_from = None  # the parameter values the model was built from
         self._bounded_inputs = None  # (input, min, max) of the bounded ones, at the first check
         self._warned = set()
@@ -185,6 +235,7 @@ class LunarSlave(Fmi2Slave):
                        Fmi2Variability.continuous, unit, description, min, max)
         self.meta[name]["depends"] = tuple(depends)
         self._feedthrough = self._feedthrough or bool(depends)
+        self._outputs.append(name)
 
     # -- fast value access for the FMI layer (pythonfmu calls these) -----------------
     def _names(self, refs, allowed, kind):
@@ -204,12 +255,14 @@ class LunarSlave(Fmi2Slave):
         return None
 
     def get_real(self, vrs):
+        self._pull()
         if self._stale:
             self._refresh_outputs()
         entry = self._names(vrs, self._real_refs, "Real")
         return [0.0] * len(vrs) if entry is None else entry[1](self._values)
 
     def get_integer(self, vrs):
+        self._pull()
         if self._stale:
             self._refresh_outputs()
         entry = self._names(vrs, self._int_refs, "Integer")
@@ -220,6 +273,7 @@ class LunarSlave(Fmi2Slave):
         if entry is not None and self._settable(vrs, entry[0]):
             self._values.update(zip(entry[0], new))
             self._stale = True
+            self._push(self._all_reals)
 
     def set_integer(self, vrs, new):
         entry = self._names(vrs, self._int_refs, "Integer")
@@ -242,6 +296,88 @@ class LunarSlave(Fmi2Slave):
             self.log(message, Fmi2Status.error)
             return False
         raise FmuError(message)
+
+    # -- the shim's mirror of the Real variables (fast Real access) ---------------
+    @property
+    def _stale(self):
+        """Outputs must be recomputed from inputs set since the last step or get."""
+        return bool(self._flags[STALE])
+
+    @_stale.setter
+    def _stale(self, value):
+        self._flags[STALE] = value
+
+    def _shim_path(self):
+        """The FMU's binary (the status shim) that loaded this model: beside the
+        resources folder that holds the model's script module."""
+        script = Path(sys.modules[type(self).__module__].__file__)
+        platform, suffix = ("win64", ".dll") if os.name == "nt" else ("linux64", ".so")
+        return script.parent.parent / "binaries" / platform / f"{type(self).__name__}{suffix}"
+
+    def _kinds(self):
+        """What the shim may do with each value reference (KIND_* bits), as bytes."""
+        inputs = set(map(self._names_by_ref.index, self._inputs))
+        written = KIND_READ | KIND_WRITE | (KIND_FEED if self._feedthrough else 0)
+        return bytes(0 if ref not in self._real_refs else written if ref in inputs
+                     else KIND_READ for ref in range(len(self._names_by_ref)))
+
+    def _attach(self):
+        """Attach the mirror of the Real variables to this instance in the shim and
+        enable it; without a shim that offers it (another binary, a copy loaded from
+        elsewhere, FAST_SWITCH "0") the model goes on without one."""
+        if not self.in_fmi or self._mirror is not None or os.environ.get(FAST_SWITCH) == "0":
+            return
+        try:
+            attach = ctypes.CDLL(str(self._shim_path())).lunarFastAttach
+        except (OSError, AttributeError, KeyError, TypeError):
+            return
+        n = len(self._names_by_ref)
+        values, flags = ctypes.POINTER(ctypes.c_double)(), ctypes.POINTER(ctypes.c_int)()
+        attach.restype = ctypes.c_int
+        if not attach(ctypes.c_size_t(n), self._kinds(), ctypes.byref(values),
+                      ctypes.byref(flags)):
+            return
+        shared = (ctypes.c_int * 3).from_address(ctypes.addressof(flags.contents))
+        shared[STALE] = self._flags[STALE]
+        self._flags = shared
+        self._mirror = (ctypes.c_double * max(n, 1)).from_address(
+            ctypes.addressof(values.contents))
+        self._all_reals = self._view(sorted(self._real_refs))
+        self._output_view = self._view(sorted(map(self._names_by_ref.index, self._outputs)))
+        self._input_view = self._view(sorted(map(self._names_by_ref.index, self._inputs)))
+        self._push(self._all_reals)
+        self._enable()
+
+    def _view(self, refs):
+        """(names, values -> tuple of theirs, layout reading them, runs writing them:
+        _layout, _runs) of the Real value references ``refs`` (ascending)."""
+        names = [self._names_by_ref[r] for r in refs]
+        pick = itemgetter(*names) if len(names) > 1 else lambda values: (values[names[0]],)
+        return names, pick, _layout(refs), _runs(refs)
+
+    def _enable(self):
+        """The shim may answer in stepping mode only: in initialization mode every set
+        makes the outputs stale and every get rebuilds the model (_refresh_outputs)."""
+        self._flags[ENABLED] = self._initialized and not self._initializing
+
+    def _pull(self):
+        """Read the inputs the shim has set since the model last read them."""
+        if self._flags[DIRTY]:
+            self._flags[DIRTY] = 0
+            names, _, layout, _ = self._input_view
+            self._values.update(zip(names, layout.unpack_from(self._mirror)))
+
+    def _push(self, view):
+        """Write the values of a view (:meth:`_view`) into the shim's mirror."""
+        if self._mirror is not None:
+            _, read, _, runs = view
+            values = read(self._values)
+            if len(runs) == 1:
+                pack, offset, _, _ = runs[0]
+                pack.pack_into(self._mirror, offset, *values)
+                return
+            for pack, offset, first, end in runs:
+                pack.pack_into(self._mirror, offset, *values[first:end])
 
     def __getitem__(self, name):
         return self._values[name]
@@ -354,6 +490,7 @@ class LunarSlave(Fmi2Slave):
         elif self._initialized and self._feedthrough:
             self._stale = False
             self._guard(self._feed)
+            self._push(self._output_view)
 
     def _feed(self):
         self.check_inputs()
@@ -364,9 +501,13 @@ class LunarSlave(Fmi2Slave):
         self._initialized = True
         self._stale = False
         self._guard(self._initialize)
+        self._attach()
 
     def do_step(self, current_time, step_size):
-        return self._guard(self._advance, current_time, step_size)
+        self._pull()
+        done = self._guard(self._advance, current_time, step_size)
+        self._push(self._output_view)
+        return done
 
     def _advance(self, current_time, step_size):
         if not (math.isfinite(step_size) and step_size > 0.0):
@@ -412,6 +553,7 @@ class LunarSlave(Fmi2Slave):
         """The FMU state: every variable, the FMI-layer flags, the parameter values the
         model was built from and the model's hidden state (None before the model is
         built). pythonfmu serializes it as JSON (Python's float repr: exact)."""
+        self._pull()
         state = {"values": dict(self._values), "failure": self._failure,
                  "flags": [self._initializing, self._initialized, self._stale],
                  "built_from": self._built_from, "model": None}
@@ -424,7 +566,10 @@ class LunarSlave(Fmi2Slave):
 
     def _set_fmu_state(self, state):
         self._failure = None  # restoring a state is how a host recovers from an error
+        self._flags[DIRTY] = 0  # the state's inputs replace those set before
         self._guard(self._restore, state)
+        self._push(self._all_reals)
+        self._enable()
 
     def _restore(self, state):
         """Restore a state of :meth:`_get_fmu_state`, also one saved by another

@@ -22,7 +22,10 @@
  *   - gives back the reference to the model module's globals that pythonfmu 0.7.0
  *     drops in every fmi2Instantiate (see balanceModuleGlobals), and releases its
  *     interpreter-state object before exit so that it is released once, not twice
- *     (see releaseCoreStateEarly).
+ *     (see releaseCoreStateEarly);
+ *   - answers fmi2GetReal and fmi2SetReal in stepping mode from a copy of the Real
+ *     variables it shares with the Python model, without a call into Python (see
+ *     "Fast Real access" below).
  * The message text is forwarded as "%s" data, never as a format string.
  */
 #ifdef _WIN32
@@ -115,8 +118,46 @@ typedef struct {
     fmi2GetRealStatusTYPE* getRealStatus;
 } Core;
 
+/*
+ * Fast Real access. Through pythonfmu, every fmi2GetReal and fmi2SetReal builds Python
+ * lists and calls the model's get_real / set_real: about 5 us of bridge and 2 to 12 us of
+ * Python per call, 10 of the 15 calls a master makes per communication step. After
+ * exitInitializationMode the Python model (fmi_support.LunarSlave) attaches a view of
+ * its Real variables to its instance here (lunarFastAttach, called through ctypes during
+ * that forwarded call): values[vr] mirrors the model's value of every Real variable, and
+ * kinds[vr] says what this shim may do with it. Then
+ *   - fmi2GetReal of readable references copies from values, unless the outputs are
+ *     stale (an input they depend on was set since the last step or get: the model must
+ *     recompute them, so the call goes to Python);
+ *   - fmi2SetReal of inputs writes into values and marks them dirty (the model reads
+ *     them back before it next runs) and, for inputs that outputs depend on, marks the
+ *     outputs stale;
+ *   - any other call, a reference that is not of the kind, or a disabled view (the model
+ *     is not in stepping mode) goes to Python as before, which reports what is wrong.
+ * The model keeps the mirror exact: it writes back every value a Python call changes.
+ * The results are the same numbers as through Python (tests/test_fast_access.py); with
+ * LUNAR_FMU_FAST_ACCESS=0 in the environment the model does not attach.
+ */
+enum { FAST_ENABLED, FAST_DIRTY, FAST_STALE, FAST_FLAGS };
+enum { KIND_READ = 1, KIND_WRITE = 2, KIND_FEED = 4 };
+
+typedef struct {
+    size_t n;
+    double* values;
+    unsigned char* kinds;
+    int flags[FAST_FLAGS];
+} Fast;
+
+static void freeFast(Fast* f) {
+    if (!f) return;
+    free(f->values);
+    free(f->kinds);
+    free(f);
+}
+
 typedef struct {
     fmi2Component core;
+    Fast* fast;
     fmi2CallbackFunctions host;
     fmi2CallbackFunctions mine;
     char* name;
@@ -217,6 +258,9 @@ static int loadCore(void) {
     return 1;
 }
 
+/* The instance whose call is being forwarded on this thread (for lunarFastAttach). */
+static _Thread_local Shim* calling;
+
 static void hostLog(Shim* s, fmi2Status status, const char* category, const char* message) {
     if (s->host.logger && (status >= fmi2Warning || s->hostLogging))
         s->host.logger(s->host.componentEnvironment, s->name, status,
@@ -233,9 +277,12 @@ static void coreLogger(fmi2ComponentEnvironment env, fmi2String instanceName, fm
 
 /* Status of a finished call: the worst of what the core returned and what it logged. */
 static fmi2Status finish(Shim* s, fmi2Status status) {
+    calling = NULL;
     if (s->worst > status) status = s->worst;
     if (status == fmi2Fatal) {
         s->lost = 1;
+        freeFast(s->fast); /* the Python model that kept it up to date is gone */
+        s->fast = NULL;
         hostLog(s, fmi2Error, "logStatusError",
                 "the Python model raised an exception and was released; this instance "
                 "cannot be used any more");
@@ -253,7 +300,8 @@ static fmi2Status finish(Shim* s, fmi2Status status) {
     }                                                                                 \
     s->worst = fmi2OK;
 
-#define FORWARD(c, call) { BEGIN(c) return finish(s, call); }
+/* A call into the core; the model may call lunarFastAttach during it. */
+#define FORWARD(c, call) { BEGIN(c) calling = s; return finish(s, call); }
 
 /*
  * pythonfmu 0.7.0's fmi2Instantiate (findClass in its PySlaveInstance.cpp) imports the
@@ -365,6 +413,7 @@ void fmi2FreeInstance(fmi2Component c) {
     Shim* s = (Shim*)c;
     if (!s) return;
     if (!s->lost) core.freeInstance(s->core);
+    freeFast(s->fast); /* after the Python model that viewed it */
     free(s->name);
     free(s);
 }
@@ -393,10 +442,45 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c)
 
 fmi2Status fmi2Terminate(fmi2Component c) FORWARD(c, core.terminate(s->core))
 
-fmi2Status fmi2Reset(fmi2Component c) FORWARD(c, core.reset(s->core))
+/* pythonfmu's reset replaces the Python model by a new one, which attaches anew at its
+ * exitInitializationMode; until then every call goes to Python. */
+fmi2Status fmi2Reset(fmi2Component c) {
+    BEGIN(c)
+    if (s->fast) s->fast->flags[FAST_ENABLED] = 0;
+    calling = s;
+    return finish(s, core.reset(s->core));
+}
+
+/* 1 when every reference is one the fast view holds, with all the kind bits of ``kind``;
+ * ``feeds`` (if not NULL) is set to whether one of them is KIND_FEED. */
+static int fastKinds(const Fast* f, const fmi2ValueReference vr[], size_t nvr,
+                     unsigned char kind, int* feeds) {
+    unsigned char any = 0;
+    if (nvr && !vr) return 0;
+    for (size_t i = 0; i < nvr; ++i) {
+        if (vr[i] >= f->n || (f->kinds[vr[i]] & kind) != kind) return 0;
+        any |= f->kinds[vr[i]];
+    }
+    if (feeds) *feeds = (any & KIND_FEED) != 0;
+    return 1;
+}
+
+/* The instance's fast view when it may answer (see "Fast Real access"), else NULL. */
+static Fast* fastView(fmi2Component c) {
+    Shim* s = (Shim*)c;
+    if (!s || s->lost || !s->fast || !s->fast->flags[FAST_ENABLED]) return NULL;
+    return s->fast;
+}
 
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                       fmi2Real value[]) FORWARD(c, core.getReal(s->core, vr, nvr, value))
+                       fmi2Real value[]) {
+    Fast* f = fastView(c);
+    if (f && !f->flags[FAST_STALE] && (value || !nvr) && fastKinds(f, vr, nvr, KIND_READ, NULL)) {
+        for (size_t i = 0; i < nvr; ++i) value[i] = f->values[vr[i]];
+        return fmi2OK;
+    }
+    FORWARD(c, core.getReal(s->core, vr, nvr, value))
+}
 
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           fmi2Integer value[]) FORWARD(c, core.getInteger(s->core, vr, nvr, value))
@@ -408,7 +492,17 @@ fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
                          fmi2String value[]) FORWARD(c, core.getString(s->core, vr, nvr, value))
 
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                       const fmi2Real value[]) FORWARD(c, core.setReal(s->core, vr, nvr, value))
+                       const fmi2Real value[]) {
+    Fast* f = fastView(c);
+    int feeds = 0;
+    if (f && (value || !nvr) && fastKinds(f, vr, nvr, KIND_READ | KIND_WRITE, &feeds)) {
+        for (size_t i = 0; i < nvr; ++i) f->values[vr[i]] = value[i];
+        f->flags[FAST_DIRTY] = 1;
+        if (feeds) f->flags[FAST_STALE] = 1;
+        return fmi2OK;
+    }
+    FORWARD(c, core.setReal(s->core, vr, nvr, value))
+}
 
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           const fmi2Integer value[])
@@ -507,4 +601,42 @@ fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind kind, fmi2S
     (void)kind; (void)value;
     BEGIN(c)
     return fmi2Discard;
+}
+
+#ifdef _WIN32
+#define SHIM_EXPORT __declspec(dllexport)
+#else
+#define SHIM_EXPORT __attribute__((visibility("default")))
+#endif
+
+/*
+ * Called by the Python model (fmi_support.LunarSlave, through ctypes) from inside a call
+ * this shim forwards for its instance: gives that instance a fast view of ``n`` Real
+ * values with the given ``kinds`` (KIND_* per value reference) and returns, through
+ * ``values`` and ``flags``, the memory the model keeps up to date (n doubles, all zero;
+ * FAST_FLAGS ints, all zero: disabled until the model enables it). Returns 0, and the
+ * model goes on without one, when no call of this library's is being forwarded on this
+ * thread (the model was loaded through another copy of the library) or memory is short.
+ * The memory lives until fmi2FreeInstance or the next attach of the instance.
+ */
+SHIM_EXPORT int lunarFastAttach(size_t n, const unsigned char* kinds, double** values,
+                                int** flags) {
+    Shim* s = calling;
+    if (!s || !kinds || !values || !flags) return 0;
+    Fast* f = (Fast*)calloc(1, sizeof(Fast));
+    if (f) {
+        f->n = n;
+        f->values = (double*)calloc(n ? n : 1, sizeof(double));
+        f->kinds = (unsigned char*)malloc(n ? n : 1);
+    }
+    if (!f || !f->values || !f->kinds) {
+        freeFast(f);
+        return 0;
+    }
+    memcpy(f->kinds, kinds, n);
+    freeFast(s->fast);
+    s->fast = f;
+    *values = f->values;
+    *flags = f->flags;
+    return 1;
 }

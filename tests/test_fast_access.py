@@ -1,0 +1,188 @@
+"""Fast Real access (fmus/common/status_shim.c, "Fast Real access"; fmi_support.LunarSlave):
+in stepping mode the FMU's binary answers fmi2GetReal and fmi2SetReal of inputs from a
+mirror of the Real variables, without calling the Python model, and the numbers, the
+errors and the states are those of the Python path (LUNAR_FMU_FAST_ACCESS=0)."""
+import gc
+
+import pytest
+
+from cosim.build import ensure_fmu
+from cosim.fmi_host import FmuCallError, FmuInstance
+from test_fmi_semantics import STATES
+
+#: Per FMU: parameters, and inputs of a state where every input matters.
+CASES = STATES
+H = 0.02
+
+
+def moved(inputs, k):
+    """The inputs of step k: each one moved a little, differently per step."""
+    return {n: v + 1e-3 * (k + 1) * (1 + i) for i, (n, v) in enumerate(inputs.items())}
+
+
+class Counted:
+    """Counts the calls pythonfmu's binary makes into the Python model's get_real and
+    set_real (the attributes it looks up on the instance)."""
+
+    def __init__(self, slave):
+        self.calls = {"get_real": 0, "set_real": 0}
+        for name in self.calls:
+            setattr(slave, name, self._counting(name, getattr(slave, name)))
+
+    def _counting(self, name, method):
+        def call(*args):
+            self.calls[name] += 1
+            return method(*args)
+        return call
+
+
+def python_model(instance_name):
+    """The Python model object of the FMU instance ``instance_name`` in this process."""
+    gc.collect()  # a model a reset replaced
+    found = [o for o in gc.get_objects()
+             if type(o).__name__ in CASES and o.instance_name == instance_name]
+    assert len(found) == 1, found
+    return found[0]
+
+
+def started(fmu, name, fast, monkeypatch):
+    """An initialized instance, with the fast access on or off."""
+    monkeypatch.setenv("LUNAR_FMU_FAST_ACCESS", "1" if fast else "0")
+    parameters, inputs = CASES[fmu]
+    inst = FmuInstance(ensure_fmu(fmu), name)
+    inst.enter_initialization(parameters)
+    inst.set(inputs)
+    inst.exit_initialization()
+    return inst
+
+
+def outputs(inst):
+    return [v.name for v in inst.model_description.modelVariables if v.causality == "output"]
+
+
+def run(inst, steps=5):
+    """steps x (set the inputs, doStep, get every output); the outputs of each step."""
+    inputs = CASES[inst.model_description.modelName][1]
+    names = outputs(inst)
+    record = []
+    for k in range(steps):
+        inst.set(moved(inputs, k))
+        inst.step(k * H, H)
+        record.append(inst.get(names))
+    return record
+
+
+@pytest.fixture(params=sorted(CASES))
+def fmu(request):
+    return request.param
+
+
+def test_stepping_does_not_call_python_for_sets_and_gets_and_gives_the_same_numbers(
+        fmu, monkeypatch):
+    fast = started(fmu, f"fast-{fmu}", True, monkeypatch)
+    slow = started(fmu, f"slow-{fmu}", False, monkeypatch)
+    try:
+        fast_model, slow_model = python_model(f"fast-{fmu}"), python_model(f"slow-{fmu}")
+        assert fast_model._mirror is not None and slow_model._mirror is None
+        fast_calls, slow_calls = Counted(fast_model).calls, Counted(slow_model).calls
+        assert run(fast) == run(slow)
+        assert fast_calls == {"get_real": 0, "set_real": 0}
+        assert slow_calls == {"get_real": 5, "set_real": 5}
+    finally:
+        fast.close()
+        slow.close()
+
+
+def test_the_mirror_holds_every_real_value_of_the_model(fmu, monkeypatch):
+    inst = started(fmu, f"mirror-{fmu}", True, monkeypatch)
+    try:
+        run(inst, steps=3)
+        model = python_model(f"mirror-{fmu}")
+        model._pull()
+        reals = [v for v in inst.model_description.modelVariables if v.type == "Real"]
+        assert inst.get_real([v.valueReference for v in reals]) == \
+            [model[v.name] for v in reals]
+    finally:
+        inst.close()
+
+
+def test_a_set_input_reaches_the_outputs_that_depend_on_it_without_a_step(monkeypatch):
+    """TerrainProfile's height[i] follows x[i] at the next get (direct feedthrough): the
+    get after a fast set goes to the model, which recomputes; the next get does not."""
+    fast = started("TerrainProfile", "feed-fast", True, monkeypatch)
+    slow = started("TerrainProfile", "feed-slow", False, monkeypatch)
+    try:
+        calls = Counted(python_model("feed-fast")).calls
+        fast.step(0.0, H)
+        slow.step(0.0, H)
+        before = fast.get(["height[1]"])
+        for inst in (fast, slow):
+            inst.set({"x[1]": 3.4})
+        assert fast.get(["height[1]", "slope[1]"]) == slow.get(["height[1]", "slope[1]"])
+        assert fast.get(["height[1]"]) != before
+        assert calls["get_real"] == 1
+    finally:
+        fast.close()
+        slow.close()
+
+
+def test_a_fixed_parameter_set_in_stepping_mode_is_still_an_error_from_the_model(
+        monkeypatch):
+    inst = started("TerrainProfile", "errors", True, monkeypatch)
+    try:
+        inst.step(0.0, H)
+        before = inst.get(["length", "x[1]"])
+        with pytest.raises(FmuCallError) as caught:
+            inst.set_real(inst.refs(["x[1]", "length"]), [3.3, 1.5])
+        assert "fixed parameter 'length' cannot be set" in " ".join(caught.value.messages)
+        assert inst.get(["length", "x[1]"]) == before  # nothing was set
+    finally:
+        inst.close()
+
+
+def test_an_unknown_value_reference_is_an_error_from_the_model(monkeypatch):
+    inst = started("WheelSoil", "unknown-ref", True, monkeypatch)
+    try:
+        with pytest.raises(FmuCallError) as caught:
+            inst.get_real([10 ** 6])
+        assert "not Real variables" in " ".join(caught.value.messages)
+        with pytest.raises(FmuCallError):
+            inst.set_real([10 ** 6], [1.0])
+    finally:
+        inst.close()
+
+
+def test_a_state_holds_the_inputs_set_fast_and_restores_them(fmu, monkeypatch):
+    inputs = CASES[fmu][1]
+    inst = started(fmu, f"state-{fmu}", True, monkeypatch)
+    reference = started(fmu, f"state-ref-{fmu}", False, monkeypatch)
+    try:
+        inst.set(moved(inputs, 1))
+        state = inst.fmu.getFMUstate()
+        inst.set(moved(inputs, 7))
+        inst.fmu.setFMUstate(state)
+        inst.fmu.freeFMUstate(state)
+        inst.step(0.0, H)
+        reference.set(moved(inputs, 1))
+        reference.step(0.0, H)
+        assert inst.get(outputs(inst)) == reference.get(outputs(reference))
+    finally:
+        inst.close()
+        reference.close()
+
+
+def test_after_a_reset_the_new_model_attaches_again(monkeypatch):
+    fmu = "WheelSoil"
+    inst = started(fmu, "reset", True, monkeypatch)
+    try:
+        first = run(inst, steps=2)
+        inst.fmu.reset()
+        parameters, inputs = CASES[fmu]
+        inst.enter_initialization(parameters)
+        inst.set(inputs)
+        inst.exit_initialization()
+        calls = Counted(python_model("reset")).calls
+        assert run(inst, steps=2) == first
+        assert calls == {"get_real": 0, "set_real": 0}
+    finally:
+        inst.close()
