@@ -234,8 +234,14 @@ PLOT_DPI = 110
 PNG_COMPRESSION = 1
 
 
-def write_plots(result, figures, folder):
-    """The four PNGs of a run; returns their paths.
+#: The PNGs of a run, in the groups that PlotProcess draws in parallel (each group about
+#: 0.6 s on this machine).
+PLOT_GROUPS = (("acceleration.png", "forces.png"), ("spectrum.png", "profile.png"))
+PLOTS = tuple(name for group in PLOT_GROUPS for name in group)
+
+
+def write_plots(result, figures, folder, names=PLOTS):
+    """The PNGs ``names`` (of PLOTS; default all four) of a run; returns their paths.
 
     Drawn with matplotlib's object-oriented API on the Agg canvas (no pyplot), with fixed
     margins (no layout pass), plain tick labels on the spectrum's log axis (no mathtext)
@@ -247,11 +253,13 @@ def write_plots(result, figures, folder):
     from matplotlib.figure import Figure
     from matplotlib.ticker import FormatStrFormatter, NullFormatter
 
+    unknown = sorted(set(names) - set(PLOTS))
+    if unknown:
+        raise ValueError(f"unknown plots {unknown}: the plots are {', '.join(PLOTS)}")
     folder = Path(folder)
     mask = analysis_window(result)
     t = result["time"]
     title = f"{result.case.surface}, {result.case.speed:g} m/h, seed {result.case.seed}"
-    paths = []
 
     def figure(height, rows=1):
         fig = Figure(figsize=(9, height), dpi=PLOT_DPI)
@@ -260,45 +268,56 @@ def write_plots(result, figures, folder):
                             top=1.0 - 0.35 / height, hspace=0.08)
         return fig, axes
 
-    fig, ax = figure(4)
-    ax.plot(t, result["rover.chassis.az_peak"] / analysis.G0, lw=0.5, color="0.6",
-            label="peak within each step")
-    ax.plot(t, result["rover.chassis.az"] / analysis.G0, lw=0.8, label="mean over each step")
-    ax.axvspan(t[mask][0], t[mask][-1], color="tab:green", alpha=0.07, label="analysis window")
-    ax.set(xlabel="time [s]", ylabel="centroid vertical acceleration [g]", title=title)
-    ax.legend(loc="upper right", fontsize=8)
-    paths.append(_save(fig, folder / "acceleration.png"))
+    def acceleration():
+        fig, ax = figure(4)
+        ax.plot(t, result["rover.chassis.az_peak"] / analysis.G0, lw=0.5, color="0.6",
+                label="peak within each step")
+        ax.plot(t, result["rover.chassis.az"] / analysis.G0, lw=0.8,
+                label="mean over each step")
+        ax.axvspan(t[mask][0], t[mask][-1], color="tab:green", alpha=0.07,
+                   label="analysis window")
+        ax.set(xlabel="time [s]", ylabel="centroid vertical acceleration [g]", title=title)
+        ax.legend(loc="upper right", fontsize=8)
+        return fig
 
-    f, amp = analysis.amplitude_spectrum(result["rover.chassis.az"][mask], result.case.step)
-    fig, ax = figure(4)
-    ax.plot(f, amp / analysis.G0, lw=0.8)
-    ax.axvline(figures["dominant_frequency_hz"], color="tab:red", ls="--", lw=0.8,
-               label=f"dominant {figures['dominant_frequency_hz']:.3g} Hz")
-    ax.set(xlabel="frequency [Hz]", ylabel="amplitude [g]", xscale="log",
-           title=f"amplitude spectrum of the centroid acceleration (Hann window), {title}")
-    ax.xaxis.set_major_formatter(FormatStrFormatter("%g"))
-    ax.xaxis.set_minor_formatter(NullFormatter())
-    ax.set_xlim(f[1], f[-1])
-    ax.legend(fontsize=8)
-    paths.append(_save(fig, folder / "spectrum.png"))
+    def spectrum():
+        f, amp = analysis.amplitude_spectrum(result["rover.chassis.az"][mask],
+                                             result.case.step)
+        fig, ax = figure(4)
+        ax.plot(f, amp / analysis.G0, lw=0.8)
+        ax.axvline(figures["dominant_frequency_hz"], color="tab:red", ls="--", lw=0.8,
+                   label=f"dominant {figures['dominant_frequency_hz']:.3g} Hz")
+        ax.set(xlabel="frequency [Hz]", ylabel="amplitude [g]", xscale="log",
+               title=f"amplitude spectrum of the centroid acceleration (Hann window), {title}")
+        ax.xaxis.set_major_formatter(FormatStrFormatter("%g"))
+        ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.set_xlim(f[1], f[-1])
+        ax.legend(fontsize=8)
+        return fig
 
-    fig, ax = figure(4)
-    for i in WHEELS:
-        ax.plot(result[f"rover.query[{i}].x"], result[f"terrain.height[{i}]"] * 1e3, lw=0.8,
-                label=f"ground under wheel {i}")
-    ax.set(xlabel="x [m]", ylabel="height [mm]", title=f"road profile under the wheels, {title}")
-    ax.legend(fontsize=8)
-    paths.append(_save(fig, folder / "profile.png"))
+    def profile():
+        fig, ax = figure(4)
+        for i in WHEELS:
+            ax.plot(result[f"rover.query[{i}].x"], result[f"terrain.height[{i}]"] * 1e3,
+                    lw=0.8, label=f"ground under wheel {i}")
+        ax.set(xlabel="x [m]", ylabel="height [mm]",
+               title=f"road profile under the wheels, {title}")
+        ax.legend(fontsize=8)
+        return fig
 
-    fig, axes = figure(6, rows=2)
-    for i in WHEELS:
-        axes[0].plot(t, result[f"wheel{i}.force.z"], lw=0.6, label=f"wheel {i}")
-        axes[1].plot(t, result[f"wheel{i}.force.x"], lw=0.6, label=f"wheel {i}")
-    axes[0].set(ylabel="Fz [N]", title=f"soil forces on the wheels, {title}")
-    axes[1].set(xlabel="time [s]", ylabel="Fx [N]")
-    axes[0].legend(fontsize=8)
-    paths.append(_save(fig, folder / "forces.png"))
-    return paths
+    def forces():
+        fig, axes = figure(6, rows=2)
+        for i in WHEELS:
+            axes[0].plot(t, result[f"wheel{i}.force.z"], lw=0.6, label=f"wheel {i}")
+            axes[1].plot(t, result[f"wheel{i}.force.x"], lw=0.6, label=f"wheel {i}")
+        axes[0].set(ylabel="Fz [N]", title=f"soil forces on the wheels, {title}")
+        axes[1].set(xlabel="time [s]", ylabel="Fx [N]")
+        axes[0].legend(fontsize=8)
+        return fig
+
+    drawers = {"acceleration.png": acceleration, "spectrum.png": spectrum,
+               "profile.png": profile, "forces.png": forces}
+    return [_save(drawers[name](), folder / name) for name in PLOTS if name in names]
 
 
 def _save(fig, path):
@@ -307,9 +326,10 @@ def _save(fig, path):
 
 
 class PlotProcess:
-    """:func:`write_plots` in a second Python process, started before the co-simulation:
-    importing matplotlib (about half a second) and drawing then run on the machine's other
-    core, beside the co-simulation and the CSV.
+    """:func:`write_plots` in other Python processes, one per group of PLOT_GROUPS,
+    started before the co-simulation: importing matplotlib (about half a second) runs on
+    the machine's other core beside the co-simulation, and the groups are then drawn in
+    parallel beside the CSV that this process writes (each process draws two PNGs).
 
     :meth:`send` hands a run over, :meth:`wait` waits for its PNGs. A process that is
     never sent a run ends by itself when this one ends (it reads an empty input).
@@ -321,26 +341,35 @@ class PlotProcess:
              "from matplotlib.figure import Figure  # the import that takes the time\n"
              "data = sys.stdin.buffer.read()\n"
              "if data:\n"
-             "    results.write_plots(*pickle.loads(data))\n")
+             "    results.write_plots(*pickle.loads(data), names={names!r})\n")
 
     def __init__(self):
-        self._process = subprocess.Popen(
-            [sys.executable, "-c", self.CHILD.format(path=sys.path)], stdin=subprocess.PIPE,
-            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+        self._processes = [
+            subprocess.Popen([sys.executable, "-c",
+                              self.CHILD.format(path=sys.path, names=names)],
+                             stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
+                             stderr=subprocess.PIPE)
+            for names in PLOT_GROUPS]
 
     def send(self, result, figures, folder):
         """Start drawing the PNGs of ``result`` into ``folder``."""
-        try:
-            self._process.stdin.write(pickle.dumps((result, figures, str(folder))))
-            self._process.stdin.close()
-        except BrokenPipeError:  # the process has failed: wait() reports why
-            pass
+        data = pickle.dumps((result, figures, str(folder)))
+        for process in self._processes:
+            try:
+                process.stdin.write(data)
+                process.stdin.close()
+            except BrokenPipeError:  # the process has failed: wait() reports why
+                pass
 
     def wait(self):
-        """Wait for the PNGs; RuntimeError with the process's last message if it failed."""
-        error = self._process.stderr.read().decode("utf-8", "replace").strip()
-        self._process.stderr.close()
-        if self._process.wait() != 0:
-            last = error.splitlines()[-1] if error else f"exit status {self._process.returncode}"
-            raise RuntimeError(f"the plots could not be drawn: {last}")
-
+        """Wait for the PNGs; RuntimeError with the last message of a process that
+        failed."""
+        failures = []
+        for process in self._processes:
+            error = process.stderr.read().decode("utf-8", "replace").strip()
+            process.stderr.close()
+            if process.wait() != 0:
+                failures.append(error.splitlines()[-1] if error
+                                else f"exit status {process.returncode}")
+        if failures:
+            raise RuntimeError(f"the plots could not be drawn: {failures[0]}")

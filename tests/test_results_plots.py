@@ -63,5 +63,16 @@ def test_plot_process_failure_is_reported_and_an_unused_one_ends(tmp_path):
     with pytest.raises(RuntimeError, match="the plots could not be drawn: .*missing"):
         plotter.wait()
     unused = results.PlotProcess()
-    unused._process.stdin.close()
-    assert unused._process.wait(timeout=120) == 0
+    for process in unused._processes:
+        process.stdin.close()
+        assert process.wait(timeout=120) == 0
+
+
+def test_plots_can_be_drawn_by_name_and_an_unknown_name_is_refused(tmp_path):
+    result = synthetic_result()
+    figures = results.summary(result)
+    paths = results.write_plots(result, figures, tmp_path, names=("spectrum.png",))
+    assert [p.name for p in paths] == ["spectrum.png"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["spectrum.png"]
+    with pytest.raises(ValueError, match="unknown plots \\['speed.png'\\]"):
+        results.write_plots(result, figures, tmp_path, names=("speed.png",))
