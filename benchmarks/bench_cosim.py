@@ -9,8 +9,9 @@ that both see the same machine load:
 
     python benchmarks/bench_cosim.py [--repeat N] [--surface S]
 
-Medians of N rounds (after one warm-up round) and the machine's load average are printed:
-on a shared machine the load decides the figures. Targets (issue 16): whole command at or
+Medians and minima of N rounds (after one warm-up round) and the machine's load average are
+printed: on a shared machine the load decides the figures, and the minimum is the run that
+was disturbed least. Targets (issue 16): whole command at or
 below 2.5 s, co-simulation / direct coupling at or below 1.25.
 """
 import argparse
@@ -71,20 +72,24 @@ def main():
                 times[name].append(seconds)
             loads.append(os.getloadavg()[0])
     med = {name: statistics.median(values) for name, values in times.items()}
+    low = {name: min(values) for name, values in times.items()}
     print(f"default run ({args.surface}, {case.length:g} m at {case.speed:g} m/h, step "
           f"{case.step:g} s, {steps} communication steps), median of {args.repeat} rounds, "
           f"load average {min(loads):.1f} to {max(loads):.1f} on {os.cpu_count()} cores")
     print("in process (master.simulate):")
     for name, label in (("fmi", "FMI co-simulation"), ("direct", "direct coupling")):
-        print(f"  {label:<18}: {med[name]:.3f} s  ({med[name] / steps * 1e6:.0f} us/step)")
+        print(f"  {label:<18}: {med[name]:.3f} s  ({med[name] / steps * 1e6:.0f} us/step), "
+              f"minimum {low[name]:.3f} s")
     ratio = statistics.median(f / d for f, d in zip(times["fmi"], times["direct"]))
     print(f"  ratio FMI/direct  : {ratio:.3f} (median of the rounds' ratios; target "
-          f"<= {TARGET_RATIO}: {'met' if ratio <= TARGET_RATIO else 'MISSED'})")
+          f"<= {TARGET_RATIO}: {'met' if ratio <= TARGET_RATIO else 'MISSED'}), "
+          f"{low['fmi'] / low['direct']:.3f} of the minima")
     print(f"whole command (python cosim/run.py --surface {args.surface} --quiet):")
     for name in commands:
-        print(f"  {name:<22}: {med[name]:.3f} s")
+        print(f"  {name:<22}: {med[name]:.3f} s, minimum {low[name]:.3f} s")
     whole = statistics.median(f / d for f, d in zip(times["FMI"], times["direct (--direct)"]))
-    print(f"  ratio FMI/direct      : {whole:.3f}")
+    print(f"  ratio FMI/direct      : {whole:.3f}, {low['FMI'] / low['direct (--direct)']:.3f} "
+          "of the minima")
     print(f"  target: FMI whole command <= {TARGET_COMMAND} s: "
           f"{'met' if med['FMI'] <= TARGET_COMMAND else 'MISSED'}")
 
