@@ -186,3 +186,32 @@ def test_after_a_reset_the_new_model_attaches_again(monkeypatch):
         assert calls == {"get_real": 0, "set_real": 0}
     finally:
         inst.close()
+
+
+def test_a_state_of_initialization_mode_restored_runs_through_python_until_initialized(
+        monkeypatch):
+    """A state saved in initialization mode takes the model back there: every call goes
+    to Python (a get rebuilds the model), and after exitInitializationMode the fast
+    access is on again, with the same numbers."""
+    fmu = "WheelSoil"
+    monkeypatch.setenv("LUNAR_FMU_FAST_ACCESS", "1")
+    parameters, inputs = CASES[fmu]
+    inst = FmuInstance(ensure_fmu(fmu), "init-state")
+    try:
+        inst.enter_initialization(parameters)
+        inst.set(inputs)
+        state = inst.fmu.getFMUstate()
+        inst.exit_initialization()
+        first = run(inst, steps=2)
+        inst.fmu.setFMUstate(state)
+        inst.fmu.freeFMUstate(state)
+        model = python_model("init-state")
+        calls = Counted(model).calls
+        inst.set(inputs)
+        inst.get(outputs(inst))
+        assert calls == {"get_real": 1, "set_real": 1}
+        inst.exit_initialization()
+        assert run(inst, steps=2) == first
+        assert calls == {"get_real": 1, "set_real": 1}
+    finally:
+        inst.close()

@@ -322,8 +322,8 @@ class LunarSlave(Fmi2Slave):
                      else KIND_READ for ref in range(len(self._names_by_ref)))
 
     def _attach(self):
-        """Attach the mirror of the Real variables to this instance in the shim and
-        enable it; without a shim that offers it (another binary, a copy loaded from
+        """Attach a mirror of the Real variables to this instance in the shim (once per
+        model); without a shim that offers it (another binary, a copy loaded from
         elsewhere, FAST_SWITCH "0") the model goes on without one."""
         if not self.in_fmi or self._mirror is not None or os.environ.get(FAST_SWITCH) == "0":
             return
@@ -345,8 +345,6 @@ class LunarSlave(Fmi2Slave):
         self._all_reals = self._view(sorted(self._real_refs))
         self._output_view = self._view(sorted(map(self._names_by_ref.index, self._outputs)))
         self._input_view = self._view(sorted(map(self._names_by_ref.index, self._inputs)))
-        self._push(self._all_reals)
-        self._enable()
 
     def _view(self, refs):
         """(names, values -> tuple of theirs, layout reading them, runs writing them:
@@ -502,6 +500,8 @@ class LunarSlave(Fmi2Slave):
         self._stale = False
         self._guard(self._initialize)
         self._attach()
+        self._push(self._all_reals)
+        self._enable()
 
     def do_step(self, current_time, step_size):
         self._pull()
