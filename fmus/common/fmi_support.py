@@ -175,6 +175,7 @@ class LunarSlave(Fmi2Slave):
         self._all_reals = self._input_view = self._output_view = None  # views (_view) of it
         self._built_from = None  # the parameter values the model was built from
         self._bounded_inputs = None  # (input, min, max) of the bounded ones, at the first check
+        self._input_values = None  # values -> tuple of the inputs' values, at the first check
         self._warned = set()
         # pythonfmu's binary passes a logger handle; in-process users do not.
         self.in_fmi = "logger" in kwargs
@@ -411,8 +412,11 @@ class LunarSlave(Fmi2Slave):
                  math.inf if m["max"] is None else m["max"])
                 for n, m in ((n, self.meta[n]) for n in self._inputs)
                 if m["min"] is not None or m["max"] is not None]
+            inputs = self._inputs
+            self._input_values = (itemgetter(*inputs) if len(inputs) > 1
+                                  else lambda values: tuple(values[n] for n in inputs))
         # a sum of finite values is finite unless it overflows (then the detailed check passes)
-        ok = math.isfinite(sum(map(values.__getitem__, self._inputs)))
+        ok = math.isfinite(sum(self._input_values(values)))
         for name, lo, hi in self._bounded_inputs if ok else ():
             if not lo <= values[name] <= hi:
                 ok = False
