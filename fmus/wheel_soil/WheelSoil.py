@@ -6,6 +6,7 @@ at the communication point (the model has no state of its own). See readme.md fo
 variables, soil sets, equations and sources.
 """
 import math
+from operator import itemgetter
 
 from pythonfmu import Fmi2Slave  # noqa: F401  (pythonfmu looks for this import)
 
@@ -138,6 +139,10 @@ class WheelSoil(LunarSlave):
         self._stepped = False  # a step has been taken since the initialization
         self._output_names = tuple(name for name, *_ in OUTPUTS)
         self._origin_names = tuple(name for name, *_ in ORIGIN)
+        # per step: the model inputs in one C-level read, and the outputs then the
+        # origin.* echo of the first four of them written in one update
+        self._read_state = itemgetter(*MODEL_INPUTS)
+        self._written = self._output_names + self._origin_names
 
     def soil(self):
         """The soil of the parameters: the selected set, with every soil.* parameter that
@@ -200,10 +205,9 @@ class WheelSoil(LunarSlave):
 
     def _update(self):
         values = self._values
-        state = [values[name] for name in MODEL_INPUTS]
+        state = self._read_state(values)
         slope = state[-1]
-        if not abs(slope) < 0.5 * math.pi:
+        if not abs(slope) < HALF_PI:
             raise ValueError(f"input 'ground.slope' = {slope:g} rad is out of range: "
                              "must be in (-pi/2, pi/2)")
-        values.update(zip(self._output_names, self.contact_model.evaluate(*state)))
-        values.update(zip(self._origin_names, state[:4]))
+        values.update(zip(self._written, self.contact_model.values(state) + state[:4]))

@@ -9,6 +9,7 @@ bit (tests/test_wheel_soil_native.py), so which one ran changes the speed, never
 numbers.
 """
 import ctypes
+import struct
 from pathlib import Path
 
 #: The compiled evaluation, next to this module.
@@ -63,6 +64,10 @@ class NativeEvaluation:
         self._state = (ctypes.c_double * 7)()
         self._out = (ctypes.c_double * OUT_SIZE)()
         self._function = function
+        # the buffers are read and written through struct (exact: native doubles), which
+        # costs less per step than ctypes' element-wise slice access
+        self._pack_state = struct.Struct("7d").pack_into
+        self._unpack_out = struct.Struct(f"{OUT_SIZE}d").unpack_from
 
     def evaluate(self, state):
         """The 27 results for state (z, vx, vz, omega, angle, ground height, slope).
@@ -71,9 +76,9 @@ class NativeEvaluation:
         -------
         status : int
             0, or 1 when the sinkage reaches the wheel radius.
-        out : list of 27 floats
+        out : tuple of 27 floats
             The fields of ContactForces (with status 1, only the sinkage, index 15).
         """
-        self._state[:] = state
+        self._pack_state(self._state, 0, *state)
         status = self._function(self._core, self._state, self._out)
-        return status, self._out[:]
+        return status, self._unpack_out(self._out)
