@@ -28,8 +28,10 @@ product) and ``DirectBackend`` (the same FMU classes as plain Python objects, no
 layer: the baseline of the benchmark and a check that FMI changes nothing).
 """
 import math
+import struct
 from ctypes import PYFUNCTYPE, c_double, c_int, c_size_t, c_uint, c_void_p, cast
 from dataclasses import dataclass, field
+from operator import itemgetter
 
 import numpy as np
 
@@ -299,18 +301,23 @@ class _DirectHandle:
 
     def setter(self, names):
         values = self.model._values
-        names = list(names)
+        names = tuple(names)
 
         def set_values(new):
-            values.update(zip(names, map(float, new)))
+            values.update(zip(names, np.asarray(new, dtype=float).tolist()))
         return set_values
 
     def getter(self, names):
+        """As the FMI handle's: the values in a buffer that the next call overwrites."""
         values = self.model._values
-        names = list(names)
+        names = tuple(names)
+        pick = itemgetter(*names) if len(names) > 1 else lambda v: (v[names[0]],)
+        pack = struct.Struct(f"{len(names)}d").pack_into
+        out = np.empty(len(names))
 
         def get_values():
-            return [values[n] for n in names]
+            pack(out, 0, *pick(values))
+            return out
         return get_values
 
     def names(self):
@@ -411,11 +418,6 @@ def _run(case, handles, params, progress, max_time):
     # setters and getters, created once; the rover's outputs in one call: first those
     # recorded as they come (ROVER_RECORD, ROVER_QUERY), then the wheel states
     rover_outputs = rover.getter(ROVER_RECORD + ROVER_QUERY + ROVER_WHEEL)
-    n_direct = len(ROVER_RECORD) + len(ROVER_QUERY)
-    query = slice(len(ROVER_RECORD), n_direct)
-    wheel_state = [slice(n_direct + 6 * j, n_direct + 6 * j + 6) for j in range(3)]
-    recorded_state = np.array([n_direct + 6 * j + WHEEL_STATE.index(s)
-                               for j in range(3) for s in ("z", "vx", "omega")])
     rover_forces = rover.setter(ROVER_INPUTS)
     terrain_query = terrain.setter(tuple(f"x[{i}]" for i in WHEELS))
     terrain_ground = terrain.getter(TERRAIN_OUT)
@@ -427,84 +429,100 @@ def _run(case, handles, params, progress, max_time):
     terrain_step = terrain.stepper()
     wheel_steps = [w.stepper() for w in wheels]
     rover_step = rover.stepper()
-    nf, nl = len(WHEEL_FORCES), len(ROVER_LOADS)
-    n_wheel = len(WHEEL_RECORD)
-    forces = np.empty(3 * nl)
 
-    def wheel_loads(j, out):
-        """The rover's load inputs of wheel j from that wheel's outputs."""
-        forces[nl * j:nl * j + nf] = out[:nf]
-        forces[nl * j + nf:nl * (j + 1)] = out[n_wheel:]
-    inputs = [np.empty(8) for _ in wheels]
+    # One line of the raw record per step holds every value got, as got: the rover's
+    # outputs, the terrain's, then each wheel's. The values passed on are gathered from
+    # it (one numpy indexing per connection), and the recorded columns are picked from
+    # it once at the end.
+    n_direct = len(ROVER_RECORD) + len(ROVER_QUERY)
+    n_rover = n_direct + len(ROVER_WHEEL)
+    n_out = len(WHEEL_RECORD) + len(WHEEL_ORIGIN)
+    c_ground = n_rover
+    c_wheel = [c_ground + len(TERRAIN_OUT) + n_out * j for j in range(3)]
+    width = c_wheel[-1] + n_out
+    query = slice(len(ROVER_RECORD), n_direct)
+    rear_x = query.start + 2
+    wheel_out = [slice(c, c + n_out) for c in c_wheel]
+    # wheel j's inputs: its state, then the ground height and slope under it
+    wheel_gather = np.array([list(range(n_direct + 6 * j, n_direct + 6 * j + 6))
+                             + [c_ground + j, c_ground + 3 + j] for j in range(3)])
+    # the rover's load inputs: per wheel the forces (WHEEL_FORCES lead WHEEL_RECORD)
+    # and the expansion point (WHEEL_ORIGIN, after WHEEL_RECORD)
+    forces_gather = np.array([c + m for c in c_wheel
+                              for m in list(range(len(WHEEL_FORCES)))
+                              + list(range(len(WHEEL_RECORD), n_out))])
+    # record_columns() after "time"
+    record_pick = np.array(list(range(n_direct))
+                           + [n_direct + 6 * j + WHEEL_STATE.index(s)
+                              for j in range(3) for s in ("z", "vx", "omega")]
+                           + list(range(c_ground, c_ground + len(TERRAIN_OUT)))
+                           + [c + m for c in c_wheel for m in range(len(WHEEL_RECORD))])
 
-    def ground_to_wheels(state, ground):
-        for j, (setter, values) in enumerate(zip(wheel_inputs, inputs)):
-            values[:6] = state[wheel_state[j]]
-            values[6] = ground[j]
-            values[7] = ground[3 + j]
+    def ground_to_wheels(line):
+        for setter, values in zip(wheel_inputs, line[wheel_gather]):
             setter(values)
 
     # initialization: parameters, then rover -> terrain -> wheels in initialization mode
     params["rover"].setdefault("speed_command", case.speed * MPH)
+    line = np.empty(width)
     try:
         for name, handle in handles.items():
             handle.enter(params[name])
         rover.exit()
-        state = np.asarray(rover_outputs())
-        terrain_query(state[query])
+        line[:n_rover] = rover_outputs()
+        terrain_query(line[query])
         terrain.exit()
-        ground_to_wheels(state, np.asarray(terrain_ground()))
-        for j, (w, get) in enumerate(zip(wheels, wheel_outputs)):
+        line[c_ground:c_wheel[0]] = terrain_ground()
+        ground_to_wheels(line)
+        for w, get, out in zip(wheels, wheel_outputs, wheel_out):
             w.exit()
-            wheel_loads(j, get())
-        rover_forces(forces)
+            line[out] = get()
+        rover_forces(line[forces_gather])
     except FmuCallError as exc:
         raise ValueError(f"{exc.instance} rejected its parameters: "
                          f"{'; '.join(exc.messages) or 'no log message'}") from None
 
     run_in, length = (float(v) for v in terrain.getter(("run_in", "length"))())
     start, end = run_in, run_in + length
-    rear_x = query.start + 2
     if max_time is None:
-        max_time = 1.5 * (end - float(state[rear_x])) / (case.speed * MPH) + 10.0
+        max_time = 1.5 * (end - float(line[rear_x])) / (case.speed * MPH) + 10.0
     n_max = int(math.ceil(max_time / h))
     columns = record_columns()
-    data = np.empty((n_max + 1, len(columns)))
-    c_state = 1 + n_direct                 # columns: rover, recorded wheel states,
-    c_ground = c_state + len(recorded_state)   # terrain, then the three wheels
-    c_wheels = [c_ground + 6 + n_wheel * j for j in range(3)]
+    raw = np.empty((n_max + 1, width))
+
+    def result(rows, complete):
+        data = np.empty((rows, len(columns)))
+        data[:, 0] = np.arange(rows) * h
+        data[:, 1:] = raw[:rows, record_pick]
+        return Result(case, columns, data, start, end, complete)
+
+    wheel_links = list(zip(wheel_steps, wheel_outputs, wheel_out))
     rows = 0
     k = 0
     try:
         for k in range(n_max + 1):
             t = k * h
-            row = data[k]
-            row[0] = t
-            state = np.asarray(rover_outputs())
-            row[1:c_state] = state[:n_direct]
-            row[c_state:c_ground] = state[recorded_state]
-            terrain_query(state[query])
+            line = raw[k]
+            line[:n_rover] = rover_outputs()
+            terrain_query(line[query])
             terrain_step(t, h)
-            ground = np.asarray(terrain_ground())
-            row[c_ground:c_ground + 6] = ground
-            ground_to_wheels(state, ground)
-            for j in range(3):
-                wheel_steps[j](t, h)
-                out = wheel_outputs[j]()
-                row[c_wheels[j]:c_wheels[j] + n_wheel] = out[:n_wheel]
-                wheel_loads(j, out)
+            line[c_ground:c_wheel[0]] = terrain_ground()
+            ground_to_wheels(line)
+            for step, get, out in wheel_links:
+                step(t, h)
+                line[out] = get()
             rows = k + 1
-            if state[rear_x] > end or k == n_max:
+            if line[rear_x] > end or k == n_max:
                 break
-            rover_forces(forces)
+            rover_forces(line[forces_gather])
             rover_step(t, h)
             if progress is not None:
                 progress(k + 1, n_max)
     except FmuCallError as exc:
-        result = Result(case, columns, data[:rows].copy(), start, end, False)
         raise SimulationFailed(f"{exc.instance} failed at t = {k * h:.3f} s in {exc.call}: "
-                               f"{'; '.join(exc.messages) or 'no log message'}", result) from None
-    return Result(case, columns, data[:rows].copy(), start, end, bool(state[rear_x] > end))
+                               f"{'; '.join(exc.messages) or 'no log message'}",
+                               result(rows, False)) from None
+    return result(rows, bool(line[rear_x] > end))
 
 
 def soil_codes():
