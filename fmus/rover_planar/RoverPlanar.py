@@ -194,7 +194,7 @@ class RoverPlanar(LunarSlave):
         values = self._values
         loads = [get(values) for get in self._load_getters]
         try:
-            summary = self.rover.advance(h, loads, self["speed_command"])
+            summary = self.rover.advance(h, loads, values["speed_command"])
         except BlowUp as exc:
             self._blow_up = f"t = {t + h:.6g} s ({exc})"
             raise DiscardStep(f"blow-up in the step from t = {t:.6g} s to {t + h:.6g} s: {exc}; "
@@ -203,10 +203,8 @@ class RoverPlanar(LunarSlave):
 
     def _publish(self, az, az_peak, torques):
         rover = self.rover
-        values = []
-        for k in range(len(WHEEL_IDS)):
-            state = rover.wheel_state(k)
-            values += (state[0],) + state + (torques[k],)
+        front, middle, rear = map(rover.wheel_state, range(len(WHEEL_IDS)))
         x, z, vx, _, pitch = rover.chassis_state()
-        values += (x, z, vx, pitch, az, az_peak) + rover.link_angles()
-        self._values.update(zip(self._published, values))
+        self._values.update(zip(self._published, (
+            front[0], *front, torques[0], middle[0], *middle, torques[1],
+            rear[0], *rear, torques[2], x, z, vx, pitch, az, az_peak, *rover.link_angles())))

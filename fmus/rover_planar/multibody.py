@@ -50,6 +50,7 @@ JOINT_GAP_LIMIT, or a non-finite state raise :class:`BlowUp`.
 """
 import math
 from dataclasses import dataclass
+from operator import itemgetter
 
 import pymunk
 from pymunk._chipmunk_cffi import ffi, lib
@@ -98,6 +99,10 @@ def _set_doubles(handle, offset, values):
     pointer = ffi.cast("double *", ffi.cast("char *", handle) + offset)
     for k, value in enumerate(values):
         pointer[k] = value
+
+
+#: (cz, dFx_dvx, dFx_dvz, dFz_dvx) of a wheel's load values (stable_step).
+_VELOCITY_JACOBIAN = itemgetter(4, 6, 7, 9)
 
 
 class BlowUp(RuntimeError):
@@ -503,7 +508,7 @@ class PlanarRover:
             dt [s].
         """
         largest = 0.0
-        for (_, _, _, _, cz, _, fx_vx, fx_vz, _, fz_vx, *_) in loads:
+        for cz, fx_vx, fx_vz, fz_vx in map(_VELOCITY_JACOBIAN, loads):
             norm = math.sqrt(fx_vx * fx_vx + fx_vz * fx_vz + fz_vx * fz_vx + cz * cz)
             if norm > largest:
                 largest = norm

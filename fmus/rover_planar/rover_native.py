@@ -8,6 +8,7 @@ same loop in Python; the two agree bit for bit (tests/test_rover_planar_native.p
 which one ran changes the speed, never the numbers.
 """
 import ctypes
+import struct
 from pathlib import Path
 
 from pymunk._chipmunk_cffi import ffi, lib
@@ -76,6 +77,12 @@ class NativeSubsteps:
         self._loads = (ctypes.c_double * (3 * STATION_SIZE))()
         self._integral = (ctypes.c_double * 3)()
         self._out = (ctypes.c_double * OUT_SIZE)()
+        # the buffers are read and written through struct (exact: native doubles), which
+        # costs less per step than ctypes' element-wise slice access
+        self._pack_loads = struct.Struct(f"{3 * STATION_SIZE}d").pack_into
+        self._pack_integral = struct.Struct("3d").pack_into
+        self._unpack_integral = struct.Struct("3d").unpack_from
+        self._unpack_out = struct.Struct(f"{OUT_SIZE}d").unpack_from
 
     def run(self, loads, integrals, omega_ref, dt, n):
         """Run n internal steps.
@@ -95,15 +102,15 @@ class NativeSubsteps:
 
         Returns
         -------
-        list of 45 floats
+        tuple of 45 floats
             Chassis vz at the start and the end [m/s], peak internal-step acceleration
             [m/s2], sums of the three drive torques [N.m], (x, y, vx, vy, angle, spin)
             of the six bodies (pymunk axes and signs), then PlanarRover.bound_figures.
         """
         front, middle, rear = loads
-        self._loads[:] = (*front, *middle, *rear)
-        self._integral[:] = integrals
+        self._pack_loads(self._loads, 0, *front, *middle, *rear)
+        self._pack_integral(self._integral, 0, *integrals)
         self._function(self._core_ref, self._loads, self._integral, ctypes.c_double(omega_ref),
                        ctypes.c_double(dt), ctypes.c_long(n), self._out)
-        integrals[:] = self._integral
-        return self._out[:]
+        integrals[:] = self._unpack_integral(self._integral)
+        return self._unpack_out(self._out)
