@@ -8,6 +8,7 @@ query abscissa (:class:`terrain_profile.rim_envelope.RimEnvelope`, compiled wher
 See readme.md for the variables, surface codes and models.
 """
 import math
+from operator import itemgetter
 
 from pythonfmu import Fmi2Slave  # noqa: F401  (pythonfmu looks for this import)
 
@@ -21,6 +22,8 @@ from terrain_profile.rim_envelope import RimEnvelope
 WHEELS = (1, 2, 3)
 #: (wheel, input name, height output, slope output) of every wheel station.
 QUERIES = tuple((i, f"x[{i}]", f"height[{i}]", f"slope[{i}]") for i in WHEELS)
+#: values -> the query abscissae x[i], in the order of QUERIES.
+_QUERY_INPUTS = itemgetter(*(x_name for _, x_name, _, _ in QUERIES))
 
 
 class TerrainProfile(LunarSlave):
@@ -91,12 +94,14 @@ class TerrainProfile(LunarSlave):
         self._answer_queries()
 
     def _answer_queries(self):
-        xs = [self[x_name] for _, x_name, _, _ in QUERIES]
+        values = self._values
+        xs = _QUERY_INPUTS(values)
         answers = self._envelope.planes(xs)
+        x_end = self._profile.x_end
         for (i, _, height_name, slope_name), x, (height, slope) in zip(QUERIES, xs, answers):
-            self[height_name] = height
-            self[slope_name] = slope
-            if not 0.0 <= x <= self._profile.x_end:
+            values[height_name] = height
+            values[slope_name] = slope
+            if not 0.0 <= x <= x_end:
                 self._warn_outside(i, x, height)
 
     def _warn_outside(self, wheel, x, height):
