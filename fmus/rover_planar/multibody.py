@@ -101,6 +101,9 @@ def _set_doubles(handle, offset, values):
         pointer[k] = value
 
 
+#: Offsets of the wheels' (x, z, vx, vz, angle, spin) in PlanarRover's body state (the
+#: bodies 3, 4, 5 of BODY_NAMES).
+_WHEEL_OFFSETS = tuple(6 * k for k in (3, 4, 5))
 #: (cz, dFx_dvx, dFx_dvz, dFz_dvx) of a wheel's load values (stable_step).
 _VELOCITY_JACOBIAN = itemgetter(4, 6, 7, 9)
 
@@ -580,8 +583,8 @@ class PlanarRover:
     def wheel_state(self, i):
         """(x [m], z [m], vx [m/s], vz [m/s], omega [rad/s], angle [rad]) of wheel i
         (0 front, 1 middle, 2 rear); omega and angle positive forward rolling."""
-        x, z, vx, vz, angle, spin = self._body_state(3 + i)
-        return x, z, vx, vz, -spin, -angle
+        s, k = self._state, _WHEEL_OFFSETS[i]
+        return s[k], s[k + 1], s[k + 2], s[k + 3], -s[k + 5], -s[k + 4]
 
     def chassis_state(self):
         """(x [m], z [m], vx [m/s], vz [m/s], pitch [rad]) of the chassis centroid;

@@ -152,29 +152,25 @@ class WheelSoilModel:
         """True when the compiled twin evaluates (:meth:`evaluate` hands over to it)."""
         return self._native is not None
 
-    def _native_values(self, state):
-        """The fields of :meth:`evaluate` by the compiled twin (wheel_soil_core.c), as a
-        tuple; ``state`` is (z, vx, vz, omega, angle, ground_height, slope)."""
-        status, out = self._native.evaluate(state)
-        if status:
-            raise SinkageOutOfRange(
-                f"sinkage {out[15]:g} m reaches the wheel radius {self._layout[0]:g} m "
-                f"(wheel.z = {state[0]:g} m, ground.height = {state[5]:g} m)")
-        return out
-
     def values(self, state):
         """:meth:`evaluate` for ``state`` = (z, vx, vz, omega, angle, ground_height,
         slope), as a tuple of the 27 values in the order of ContactForces' fields (the
-        FMU's per-step call: where the compiled twin runs, no named tuple is built).
+        FMU's per-step call: where the compiled twin, wheel_soil_core.c, runs, no named
+        tuple is built).
 
         Raises
         ------
         SinkageOutOfRange
             As :meth:`evaluate`.
         """
-        if self._native is not None:
-            return self._native_values(state)
-        return self.evaluate(*state)
+        if self._native is None:
+            return self.evaluate(*state)
+        status, out = self._native.evaluate(state)
+        if status:
+            raise SinkageOutOfRange(
+                f"sinkage {out[15]:g} m reaches the wheel radius {self._layout[0]:g} m "
+                f"(wheel.z = {state[0]:g} m, ground.height = {state[5]:g} m)")
+        return out
 
     def evaluate(self, z, vx, vz, omega, angle, ground_height, slope):
         """Soil force on the wheel for one wheel state and ground patch.
@@ -217,7 +213,7 @@ class WheelSoilModel:
         """
         if self._native is not None:
             return ContactForces._make(
-                self._native_values((z, vx, vz, omega, angle, ground_height, slope)))
+                self.values((z, vx, vz, omega, angle, ground_height, slope)))
         soil = self.soil
         radius, rim_radius, pitch, elements, b0, rows, wedge = self._layout
         cos_s, sin_s = math.cos(slope), math.sin(slope)
