@@ -334,8 +334,10 @@ class _DirectHandle:
         self._guard("exitInitializationMode", self.model.exit_initialization_mode)
 
     def stepper(self):
+        guard, do_step = self._guard, self.model.do_step
+
         def step(t, h):
-            self._guard("doStep", self.model.do_step, t, h)
+            guard("doStep", do_step, t, h)
         return step
 
     def messages(self):
@@ -440,9 +442,10 @@ def _run(case, handles, params, progress, max_time):
     c_ground = n_rover
     c_wheel = [c_ground + len(TERRAIN_OUT) + n_out * j for j in range(3)]
     width = c_wheel[-1] + n_out
+    rover_out, ground_out = slice(0, n_rover), slice(c_ground, c_wheel[0])
+    wheel_out = [slice(c, c + n_out) for c in c_wheel]
     query = slice(len(ROVER_RECORD), n_direct)
     rear_x = query.start + 2
-    wheel_out = [slice(c, c + n_out) for c in c_wheel]
     # wheel j's inputs: its state, then the ground height and slope under it
     wheel_gather = np.array([list(range(n_direct + 6 * j, n_direct + 6 * j + 6))
                              + [c_ground + j, c_ground + 3 + j] for j in range(3)])
@@ -469,10 +472,10 @@ def _run(case, handles, params, progress, max_time):
         for name, handle in handles.items():
             handle.enter(params[name])
         rover.exit()
-        line[:n_rover] = rover_outputs()
+        line[rover_out] = rover_outputs()
         terrain_query(line[query])
         terrain.exit()
-        line[c_ground:c_wheel[0]] = terrain_ground()
+        line[ground_out] = terrain_ground()
         ground_to_wheels(line)
         for w, get, out in zip(wheels, wheel_outputs, wheel_out):
             w.exit()
@@ -503,10 +506,10 @@ def _run(case, handles, params, progress, max_time):
         for k in range(n_max + 1):
             t = k * h
             line = raw[k]
-            line[:n_rover] = rover_outputs()
+            line[rover_out] = rover_outputs()
             terrain_query(line[query])
             terrain_step(t, h)
-            line[c_ground:c_wheel[0]] = terrain_ground()
+            line[ground_out] = terrain_ground()
             ground_to_wheels(line)
             for step, get, out in wheel_links:
                 step(t, h)
