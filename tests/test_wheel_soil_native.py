@@ -121,3 +121,19 @@ def test_python_modulo_of_the_vane_offset_is_kept():
     for angle in (-math.pi, -0.3, -1e-12, 0.0, 1e-12, 2.0 * math.pi / 12.0, 50.0):
         state = [0.142, 0.05, 0.0, 0.4, angle, 0.0, 0.05]
         assert evaluate(compiled, state) == evaluate(python, state)
+
+
+@pytest.mark.parametrize("native", (True, False))
+def test_values_are_the_fields_of_evaluate(native):
+    """WheelSoilModel.values, the FMU's per-step call, gives a plain tuple of evaluate's
+    fields, compiled or not, and the same error at the sinkage limit."""
+    model = WheelSoilModel(WHEEL, SOIL_SETS["lrv_medium"], 5.0, 0.01, native=native)
+    for state in states(random.Random(3), 60):
+        try:
+            values = model.values(tuple(state))
+        except SinkageOutOfRange as exc:
+            values = str(exc)
+        else:
+            assert isinstance(values, tuple) and len(values) == soil_native.OUT_SIZE
+            values = tuple(values)
+        assert values == evaluate(model, state)
