@@ -50,6 +50,7 @@ JOINT_GAP_LIMIT, or a non-finite state raise :class:`BlowUp`.
 """
 import math
 from dataclasses import dataclass
+from operator import itemgetter
 
 import pymunk
 from pymunk._chipmunk_cffi import ffi, lib
@@ -98,6 +99,13 @@ def _set_doubles(handle, offset, values):
     pointer = ffi.cast("double *", ffi.cast("char *", handle) + offset)
     for k, value in enumerate(values):
         pointer[k] = value
+
+
+#: Offsets of the wheels' (x, z, vx, vz, angle, spin) in PlanarRover's body state (the
+#: bodies 3, 4, 5 of BODY_NAMES).
+_WHEEL_OFFSETS = tuple(6 * k for k in (3, 4, 5))
+#: (cz, dFx_dvx, dFx_dvz, dFz_dvx) of a wheel's load values (stable_step).
+_VELOCITY_JACOBIAN = itemgetter(4, 6, 7, 9)
 
 
 class BlowUp(RuntimeError):
@@ -503,7 +511,7 @@ class PlanarRover:
             dt [s].
         """
         largest = 0.0
-        for (_, _, _, _, cz, _, fx_vx, fx_vz, _, fz_vx, *_) in loads:
+        for cz, fx_vx, fx_vz, fz_vx in map(_VELOCITY_JACOBIAN, loads):
             norm = math.sqrt(fx_vx * fx_vx + fx_vz * fx_vz + fz_vx * fz_vx + cz * cz)
             if norm > largest:
                 largest = norm
@@ -575,8 +583,8 @@ class PlanarRover:
     def wheel_state(self, i):
         """(x [m], z [m], vx [m/s], vz [m/s], omega [rad/s], angle [rad]) of wheel i
         (0 front, 1 middle, 2 rear); omega and angle positive forward rolling."""
-        x, z, vx, vz, angle, spin = self._body_state(3 + i)
-        return x, z, vx, vz, -spin, -angle
+        s, k = self._state, _WHEEL_OFFSETS[i]
+        return s[k], s[k + 1], s[k + 2], s[k + 3], -s[k + 5], -s[k + 4]
 
     def chassis_state(self):
         """(x [m], z [m], vx [m/s], vz [m/s], pitch [rad]) of the chassis centroid;
