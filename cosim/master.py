@@ -242,9 +242,12 @@ class _FmiHandle:
     def stepper(self):
         do_step = self._raw("DoStep")
         new_step = c_int(1)  # fmi2True: noSetFMUStatePriorToCurrentPoint
+        now, size = c_double(), c_double()  # the arguments, reused
 
         def step(t, h):
-            do_step(c_double(t), c_double(h), new_step)
+            now.value = t
+            size.value = h
+            do_step(now, size, new_step)
         return step
 
     def messages(self):

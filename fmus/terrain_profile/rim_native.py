@@ -85,8 +85,9 @@ class NativeRim:
         """
         if len(xs) != self._size:
             self._size = len(xs)
+            self._count = ctypes.c_long(self._size)  # rim_contact's long n
             self._x = (ctypes.c_double * self._size)()
             self._out = (ctypes.c_double * (3 * self._size))()
         self._x[:] = xs
-        self._function(*self._refs, self._x, self._size, self._out)
+        self._function(*self._refs, self._x, self._count, self._out)
         return self._out[:]
