@@ -250,6 +250,7 @@ def write_plots(result, figures, folder, names=PLOTS):
     its runs not aligned to the pixel columns, drew spike flanks into neighbouring
     columns.
     """
+    from matplotlib import rc_context
     from matplotlib.figure import Figure
     from matplotlib.ticker import FormatStrFormatter, NullFormatter
 
@@ -263,7 +264,10 @@ def write_plots(result, figures, folder, names=PLOTS):
 
     def figure(height, rows=1):
         fig = Figure(figsize=(9, height), dpi=PLOT_DPI)
-        axes = fig.subplots(rows, 1, sharex=True)
+        # titles at the top of the axes, where matplotlib would place them (nothing is
+        # drawn above the axes): without the search for tick labels in their way
+        with rc_context({"axes.titley": 1.0}):
+            axes = fig.subplots(rows, 1, sharex=True)
         fig.subplots_adjust(left=0.09, right=0.98, bottom=0.6 / height,
                             top=1.0 - 0.35 / height, hspace=0.08)
         return fig, axes
