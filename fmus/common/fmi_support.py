@@ -131,12 +131,17 @@ def _runs(refs):
     return runs
 
 
-def _reader(names):
-    """values -> [values[n] for n in names], as one C-level itemgetter where there are
-    two names or more (the list pythonfmu's binary expects)."""
+def _picker(names):
+    """values -> tuple of values[n] for n in names, as one C-level itemgetter where there
+    are two names or more."""
     if len(names) < 2:
-        return lambda values: [values[n] for n in names]
-    pick = itemgetter(*names)
+        return lambda values: tuple(values[n] for n in names)
+    return itemgetter(*names)
+
+
+def _reader(names):
+    """values -> [values[n] for n in names] (the list pythonfmu's binary expects)."""
+    pick = _picker(names)
     return lambda values: list(pick(values))
 
 
@@ -351,8 +356,7 @@ class LunarSlave(Fmi2Slave):
         """(names, values -> tuple of theirs, layout reading them, runs writing them:
         _layout, _runs) of the Real value references ``refs`` (ascending)."""
         names = [self._names_by_ref[r] for r in refs]
-        pick = itemgetter(*names) if len(names) > 1 else lambda values: (values[names[0]],)
-        return names, pick, _layout(refs), _runs(refs)
+        return names, _picker(names), _layout(refs), _runs(refs)
 
     def _enable(self):
         """The shim may answer in stepping mode only: in initialization mode every set
@@ -412,9 +416,7 @@ class LunarSlave(Fmi2Slave):
                  math.inf if m["max"] is None else m["max"])
                 for n, m in ((n, self.meta[n]) for n in self._inputs)
                 if m["min"] is not None or m["max"] is not None]
-            inputs = self._inputs
-            self._input_values = (itemgetter(*inputs) if len(inputs) > 1
-                                  else lambda values: tuple(values[n] for n in inputs))
+            self._input_values = _picker(self._inputs)
         # a sum of finite values is finite unless it overflows (then the detailed check passes)
         ok = math.isfinite(sum(self._input_values(values)))
         for name, lo, hi in self._bounded_inputs if ok else ():
