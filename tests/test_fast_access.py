@@ -21,11 +21,12 @@ def moved(inputs, k):
 
 
 class Counted:
-    """Counts the calls pythonfmu's binary makes into the Python model's get_real and
-    set_real (the attributes it looks up on the instance)."""
+    """Counts the calls pythonfmu's binary makes into the Python model's get_real,
+    set_real and do_step (the attributes it looks up on the instance; the shim's own
+    fmi2DoStep calls the class's do_step)."""
 
     def __init__(self, slave):
-        self.calls = {"get_real": 0, "set_real": 0}
+        self.calls = {"get_real": 0, "set_real": 0, "do_step": 0}
         for name in self.calls:
             setattr(slave, name, self._counting(name, getattr(slave, name)))
 
@@ -86,8 +87,8 @@ def test_stepping_does_not_call_python_for_sets_and_gets_and_gives_the_same_numb
         assert fast_model._mirror is not None and slow_model._mirror is None
         fast_calls, slow_calls = Counted(fast_model).calls, Counted(slow_model).calls
         assert run(fast) == run(slow)
-        assert fast_calls == {"get_real": 0, "set_real": 0}
-        assert slow_calls == {"get_real": 5, "set_real": 5}
+        assert fast_calls == {"get_real": 0, "set_real": 0, "do_step": 0}
+        assert slow_calls == {"get_real": 5, "set_real": 5, "do_step": 5}
     finally:
         fast.close()
         slow.close()
@@ -183,7 +184,7 @@ def test_after_a_reset_the_new_model_attaches_again(monkeypatch):
         inst.exit_initialization()
         calls = Counted(python_model("reset")).calls
         assert run(inst, steps=2) == first
-        assert calls == {"get_real": 0, "set_real": 0}
+        assert calls == {"get_real": 0, "set_real": 0, "do_step": 0}
     finally:
         inst.close()
 
@@ -209,9 +210,52 @@ def test_a_state_of_initialization_mode_restored_runs_through_python_until_initi
         calls = Counted(model).calls
         inst.set(inputs)
         inst.get(outputs(inst))
-        assert calls == {"get_real": 1, "set_real": 1}
+        assert calls == {"get_real": 1, "set_real": 1, "do_step": 0}
         inst.exit_initialization()
         assert run(inst, steps=2) == first
-        assert calls == {"get_real": 1, "set_real": 1}
+        assert calls == {"get_real": 1, "set_real": 1, "do_step": 0}
     finally:
         inst.close()
+
+
+def stepped_until_discard(inst, h=0.01):
+    """Steps of a rover kicked far beyond any soil force until the step it discards:
+    [(status of each doStep, its messages, the last successful time after it)]."""
+    from fmpy.fmi2 import fmi2LastSuccessfulTime
+    settled = {f"wheel[{i}].{k}": v for i in (1, 2, 3)
+               for k, v in (("Fx", 0.0), ("Fz", 32.4), ("My", 0.0), ("kz", 1e5), ("cz", 1e3))}
+    inst.set(settled)
+    record = []
+    for k in range(100):
+        if k == 2:  # two steps at rest, then the kick
+            inst.set({"wheel[1].Fz": 1e7})
+        try:
+            inst.step(k * h, h)
+            status, messages = 0, []
+        except FmuCallError as exc:
+            status, messages = exc.status, exc.messages
+        record.append((status, messages, inst.fmu.getRealStatus(fmi2LastSuccessfulTime)))
+        if status:
+            return record
+    raise AssertionError("no step was discarded")
+
+
+def test_a_discarded_step_its_message_and_the_last_successful_time_are_pythonfmus(
+        monkeypatch):
+    """The shim's fmi2DoStep: the model's discard is fmi2Discard with its message, and
+    fmi2LastSuccessfulTime follows pythonfmu's rule (t + h after a step that was done, t
+    after the discarded one), as through pythonfmu's bridge."""
+    fast = started("RoverPlanar", "discard-fast", True, monkeypatch)
+    slow = started("RoverPlanar", "discard-slow", False, monkeypatch)
+    try:
+        calls = Counted(python_model("discard-fast")).calls
+        record = stepped_until_discard(fast)
+        assert record == stepped_until_discard(slow)
+        assert calls["do_step"] == 0
+        status, messages, last = record[-1]
+        k = len(record) - 1
+        assert status == 2 and any("blow-up" in m for m in messages), messages
+        assert last == k * 0.01 and record[-2][2] == k * 0.01
+    finally:
+        fast.close()
+        slow.close()

@@ -178,6 +178,7 @@ class LunarSlave(Fmi2Slave):
         self._flags = (ctypes.c_int * 3)()  # ENABLED, DIRTY, STALE; the shim's once attached
         self._mirror = None  # the shim's Real values by value reference, once attached
         self._all_reals = self._input_view = self._output_view = None  # views (_view) of it
+        self._shim_log = None  # the shim's lunarFastLog, once attached
         self._built_from = None  # the parameter values the model was built from
         self._bounded_inputs = None  # (input, min, max) of the bounded ones, at the first check
         self._input_values = None  # values -> tuple of the inputs' values, at the first check
@@ -334,15 +335,21 @@ class LunarSlave(Fmi2Slave):
         if not self.in_fmi or self._mirror is not None or os.environ.get(FAST_SWITCH) == "0":
             return
         try:
-            attach = ctypes.CDLL(str(self._shim_path())).lunarFastAttach
+            shim = ctypes.CDLL(str(self._shim_path()))
+            attach, shim_log = shim.lunarFastAttach, shim.lunarFastLog
         except (OSError, AttributeError, KeyError, TypeError):
             return
         n = len(self._names_by_ref)
         values, flags = ctypes.POINTER(ctypes.c_double)(), ctypes.POINTER(ctypes.c_int)()
-        attach.restype = ctypes.c_int
-        if not attach(ctypes.c_size_t(n), self._kinds(), ctypes.byref(values),
-                      ctypes.byref(flags)):
+        attach.restype = shim_log.restype = ctypes.c_int
+        shim_log.argtypes = (ctypes.c_int, ctypes.c_char_p, ctypes.c_char_p)
+        # do_step and this model for the shim's fmi2DoStep: the class's function (not a
+        # bound method, which would be made anew at each access) and the model, both
+        # borrowed (pythonfmu holds the model while the shim may call it)
+        if not attach(ctypes.c_size_t(n), self._kinds(), ctypes.py_object(type(self).do_step),
+                      ctypes.py_object(self), ctypes.byref(values), ctypes.byref(flags)):
             return
+        self._shim_log = shim_log
         shared = (ctypes.c_int * 3).from_address(ctypes.addressof(flags.contents))
         shared[STALE] = self._flags[STALE]
         self._flags = shared
@@ -428,6 +435,17 @@ class LunarSlave(Fmi2Slave):
                 self._check_range(name, "input")
 
     # -- reporting ----------------------------------------------------------
+    def log(self, msg, status=Fmi2Status.ok, category=None, debug=None):
+        """pythonfmu's log; once the mirror is attached the message goes to the host
+        through the shim at once (lunarFastLog): the shim's fmi2DoStep does not pass
+        through pythonfmu's bridge, which forwards the queued messages after each call."""
+        super().log(msg, status, category, debug)
+        if self._shim_log is not None:
+            message = self.log_queue[-1]
+            if self._shim_log(int(message.status), message.category.encode(),
+                              message.msg.encode("utf-8", "replace")):
+                self.log_queue.pop()
+
     def warn(self, message):
         """Log a warning once per distinct message (the call returns fmi2Warning)."""
         if message not in self._warned:

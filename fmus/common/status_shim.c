@@ -24,8 +24,9 @@
  *     interpreter-state object before exit so that it is released once, not twice
  *     (see releaseCoreStateEarly);
  *   - answers fmi2GetReal and fmi2SetReal in stepping mode from a copy of the Real
- *     variables it shares with the Python model, without a call into Python (see
- *     "Fast Real access" below).
+ *     variables it shares with the Python model, without a call into Python, and calls
+ *     the model's do_step itself, without pythonfmu's bridge (see "Fast Real access"
+ *     below).
  * The message text is forwarded as "%s" data, never as a format string.
  */
 #ifdef _WIN32
@@ -36,6 +37,7 @@
 #include "python_embed.h"
 #endif
 #include <limits.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -132,6 +134,14 @@ typedef struct {
  *   - fmi2SetReal of inputs writes into values and marks them dirty (the model reads
  *     them back before it next runs) and, for inputs that outputs depend on, marks the
  *     outputs stale;
+ *   - fmi2DoStep calls the model's do_step (the function and the model object it gave at
+ *     attach, borrowed: pythonfmu holds the model until fmi2FreeInstance or fmi2Reset,
+ *     after which this shim no longer calls it) under the GIL, as pythonfmu's bridge does;
+ *     the model sends its log messages through lunarFastLog while it runs (for every call,
+ *     also those forwarded to pythonfmu), so they reach the host and set the call's
+ *     status as before, and this shim keeps the last successful time that
+ *     fmi2GetRealStatus reports (pythonfmu's rule: t + h after a step that was done, t
+ *     after a discarded one);
  *   - any other call, a reference that is not of the kind, or a disabled view (the model
  *     is not in stepping mode) goes to Python as before, which reports what is wrong.
  * The model keeps the mirror exact: it writes back every value a Python call changes.
@@ -146,7 +156,20 @@ typedef struct {
     double* values;
     unsigned char* kinds;
     int flags[FAST_FLAGS];
+    void* step;  /* the model's do_step function (a borrowed PyObject*) */
+    void* model; /* the model object (borrowed) */
 } Fast;
+
+/* The Python C API the fast doStep uses, looked up once in the process's Python. */
+typedef struct {
+    int (*ensure)(void);
+    void (*release)(int);
+    void* (*callFunction)(void*, const char*, ...);
+    int (*isTrue)(void*);
+    void (*decRef)(void*);
+    void (*clear)(void);
+    int ready; /* 1: found; -1: missing (doStep is forwarded) */
+} PythonApi;
 
 static void freeFast(Fast* f) {
     if (!f) return;
@@ -164,9 +187,26 @@ typedef struct {
     int hostLogging;
     int lost;
     fmi2Status worst;
+    double lastSuccessfulTime; /* fmi2LastSuccessfulTime, NaN before the first step */
 } Shim;
 
 static Core core;
+static PythonApi python;
+
+/* The Python C API of the fast doStep; 0 where the process's Python lacks it. */
+static int pythonApi(void) {
+    if (!python.ready) {
+        *(void**)&python.ensure = pythonSymbol("PyGILState_Ensure");
+        *(void**)&python.release = pythonSymbol("PyGILState_Release");
+        *(void**)&python.callFunction = pythonSymbol("PyObject_CallFunction");
+        *(void**)&python.isTrue = pythonSymbol("PyObject_IsTrue");
+        *(void**)&python.decRef = pythonSymbol("Py_DecRef");
+        *(void**)&python.clear = pythonSymbol("PyErr_Clear");
+        python.ready = python.ensure && python.release && python.callFunction &&
+                       python.isTrue && python.decRef && python.clear ? 1 : -1;
+    }
+    return python.ready == 1;
+}
 
 /* The folders of this FMU: binaries/<platform>/ (this library's) and resources/. */
 static char binaryFolder[PATH_MAX];
@@ -397,6 +437,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     s->name = strdup(instanceName);
     s->hostLogging = loggingOn;
     s->worst = fmi2OK;
+    s->lastSuccessfulTime = NAN;
     s->core = core.instantiate(instanceName, fmuType, fmuGUID, fmuResourceLocation, &s->mine,
                                visible, fmi2True);
     balanceModuleGlobals();
@@ -564,10 +605,38 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
     return fmi2Error;
 }
 
+/* The model's do_step(model, t, h) called here (see "Fast Real access"): fmi2OK when it
+ * returned true, fmi2Discard when false, fmi2Error when it raised (it reports its own
+ * errors by logging; only an interruption such as KeyboardInterrupt escapes it). */
+static fmi2Status fastStep(Shim* s, fmi2Real t, fmi2Real h) {
+    int gil = python.ensure();
+    void* done = python.callFunction(s->fast->step, "Odd", s->fast->model, t, h);
+    int ok = done ? python.isTrue(done) : -1;
+    if (done) python.decRef(done);
+    else python.clear();
+    python.release(gil);
+    if (ok < 0) {
+        hostLog(s, fmi2Error, "logStatusError",
+                "the model's do_step raised an exception (an interruption); the step is "
+                "incomplete");
+        return fmi2Error;
+    }
+    return ok ? fmi2OK : fmi2Discard;
+}
+
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
-                      fmi2Real communicationStepSize, fmi2Boolean noSetFMUStatePriorToCurrentPoint)
-    FORWARD(c, core.doStep(s->core, currentCommunicationPoint, communicationStepSize,
-                           noSetFMUStatePriorToCurrentPoint))
+                      fmi2Real communicationStepSize, fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
+    Fast* f = fastView(c);
+    BEGIN(c)
+    calling = s;
+    fmi2Status status = f && f->step && pythonApi()
+        ? fastStep(s, currentCommunicationPoint, communicationStepSize)
+        : core.doStep(s->core, currentCommunicationPoint, communicationStepSize,
+                      noSetFMUStatePriorToCurrentPoint);
+    if (status == fmi2OK) s->lastSuccessfulTime = currentCommunicationPoint + communicationStepSize;
+    else if (status == fmi2Discard) s->lastSuccessfulTime = currentCommunicationPoint;
+    return finish(s, status);
+}
 
 fmi2Status fmi2CancelStep(fmi2Component c) {
     BEGIN(c)
@@ -582,8 +651,17 @@ fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind kind, fmi2Status*
     return fmi2Discard;
 }
 
-fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind kind, fmi2Real* value)
-    FORWARD(c, core.getRealStatus(s->core, kind, value))
+/* fmi2LastSuccessfulTime is this shim's (fmi2DoStep keeps it: the fast doStep bypasses
+ * pythonfmu's); other kinds go to pythonfmu, which refuses them. */
+fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind kind, fmi2Real* value) {
+    BEGIN(c)
+    if (kind == fmi2LastSuccessfulTime && value) {
+        *value = s->lastSuccessfulTime;
+        return fmi2OK;
+    }
+    calling = s;
+    return finish(s, core.getRealStatus(s->core, kind, value));
+}
 
 fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind kind, fmi2Integer* value) {
     (void)kind; (void)value;
@@ -612,15 +690,17 @@ fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind kind, fmi2S
 /*
  * Called by the Python model (fmi_support.LunarSlave, through ctypes) from inside a call
  * this shim forwards for its instance: gives that instance a fast view of ``n`` Real
- * values with the given ``kinds`` (KIND_* per value reference) and returns, through
+ * values with the given ``kinds`` (KIND_* per value reference), and the model's do_step
+ * function ``step`` with the model object ``model`` for fmi2DoStep (both borrowed; NULL
+ * step: fmi2DoStep goes to pythonfmu), and returns, through
  * ``values`` and ``flags``, the memory the model keeps up to date (n doubles, all zero;
  * FAST_FLAGS ints, all zero: disabled until the model enables it). Returns 0, and the
  * model goes on without one, when no call of this library's is being forwarded on this
  * thread (the model was loaded through another copy of the library) or memory is short.
  * The memory lives until fmi2FreeInstance or the next attach of the instance.
  */
-SHIM_EXPORT int lunarFastAttach(size_t n, const unsigned char* kinds, double** values,
-                                int** flags) {
+SHIM_EXPORT int lunarFastAttach(size_t n, const unsigned char* kinds, void* step,
+                                void* model, double** values, int** flags) {
     Shim* s = calling;
     if (!s || !kinds || !values || !flags) return 0;
     Fast* f = (Fast*)calloc(1, sizeof(Fast));
@@ -634,9 +714,24 @@ SHIM_EXPORT int lunarFastAttach(size_t n, const unsigned char* kinds, double** v
         return 0;
     }
     memcpy(f->kinds, kinds, n);
+    f->step = step;
+    f->model = model;
     freeFast(s->fast);
     s->fast = f;
     *values = f->values;
     *flags = f->flags;
+    return 1;
+}
+
+/*
+ * The model's log messages, sent by the model (fmi_support.LunarSlave.log, through
+ * ctypes) while a call of its instance runs here: to the host as pythonfmu would forward
+ * them, and into the call's status. Returns 0 when no call of this library's runs on this
+ * thread (the model then leaves the message in pythonfmu's queue).
+ */
+SHIM_EXPORT int lunarFastLog(int status, const char* category, const char* message) {
+    Shim* s = calling;
+    if (!s || !message) return 0;
+    coreLogger(s, s->name, (fmi2Status)status, category ? category : "", message);
     return 1;
 }
