@@ -321,9 +321,9 @@ class LunarSlave(Fmi2Slave):
         platform, suffix = ("win64", ".dll") if os.name == "nt" else ("linux64", ".so")
         return script.parent.parent / "binaries" / platform / f"{type(self).__name__}{suffix}"
 
-    def _kinds(self):
-        """What the shim may do with each value reference (KIND_* bits), as bytes."""
-        inputs = set(map(self._names_by_ref.index, self._inputs))
+    def _kinds(self, inputs):
+        """What the shim may do with each value reference (KIND_* bits), as bytes;
+        ``inputs``: the inputs' value references."""
         written = KIND_READ | KIND_WRITE | (KIND_FEED if self._feedthrough else 0)
         return bytes(0 if ref not in self._real_refs else written if ref in inputs
                      else KIND_READ for ref in range(len(self._names_by_ref)))
@@ -340,13 +340,14 @@ class LunarSlave(Fmi2Slave):
         except (OSError, AttributeError, KeyError, TypeError):
             return
         n = len(self._names_by_ref)
+        inputs = sorted(map(self._names_by_ref.index, self._inputs))
         values, flags = ctypes.POINTER(ctypes.c_double)(), ctypes.POINTER(ctypes.c_int)()
         attach.restype = shim_log.restype = ctypes.c_int
         shim_log.argtypes = (ctypes.c_int, ctypes.c_char_p, ctypes.c_char_p)
         # do_step and this model for the shim's fmi2DoStep: the class's function (not a
         # bound method, which would be made anew at each access) and the model, both
         # borrowed (pythonfmu holds the model while the shim may call it)
-        if not attach(ctypes.c_size_t(n), self._kinds(), ctypes.py_object(type(self).do_step),
+        if not attach(ctypes.c_size_t(n), self._kinds(inputs), ctypes.py_object(type(self).do_step),
                       ctypes.py_object(self), ctypes.byref(values), ctypes.byref(flags)):
             return
         self._shim_log = shim_log
@@ -357,7 +358,7 @@ class LunarSlave(Fmi2Slave):
             ctypes.addressof(values.contents))
         self._all_reals = self._view(sorted(self._real_refs))
         self._output_view = self._view(sorted(map(self._names_by_ref.index, self._outputs)))
-        self._input_view = self._view(sorted(map(self._names_by_ref.index, self._inputs)))
+        self._input_view = self._view(inputs)
 
     def _view(self, refs):
         """(names, values -> tuple of theirs, layout reading them, runs writing them:
@@ -382,10 +383,6 @@ class LunarSlave(Fmi2Slave):
         if self._mirror is not None:
             _, read, _, runs = view
             values = read(self._values)
-            if len(runs) == 1:
-                pack, offset, _, _ = runs[0]
-                pack.pack_into(self._mirror, offset, *values)
-                return
             for pack, offset, first, end in runs:
                 pack.pack_into(self._mirror, offset, *values[first:end])
 

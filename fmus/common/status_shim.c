@@ -340,8 +340,10 @@ static fmi2Status finish(Shim* s, fmi2Status status) {
     }                                                                                 \
     s->worst = fmi2OK;
 
-/* A call into the core; the model may call lunarFastAttach during it. */
-#define FORWARD(c, call) { BEGIN(c) calling = s; return finish(s, call); }
+/* The status of a call into the core, made with ``calling`` set: the model may call
+ * lunarFastAttach and lunarFastLog during it. */
+#define CORE(call) (calling = s, finish(s, (call)))
+#define FORWARD(c, call) { BEGIN(c) return CORE(call); }
 
 /*
  * pythonfmu 0.7.0's fmi2Instantiate (findClass in its PySlaveInstance.cpp) imports the
@@ -488,8 +490,7 @@ fmi2Status fmi2Terminate(fmi2Component c) FORWARD(c, core.terminate(s->core))
 fmi2Status fmi2Reset(fmi2Component c) {
     BEGIN(c)
     if (s->fast) s->fast->flags[FAST_ENABLED] = 0;
-    calling = s;
-    return finish(s, core.reset(s->core));
+    return CORE(core.reset(s->core));
 }
 
 /* 1 when every reference is one the fast view holds, with all the kind bits of ``kind``;
@@ -659,8 +660,7 @@ fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind kind, fmi2Rea
         *value = s->lastSuccessfulTime;
         return fmi2OK;
     }
-    calling = s;
-    return finish(s, core.getRealStatus(s->core, kind, value));
+    return CORE(core.getRealStatus(s->core, kind, value));
 }
 
 fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind kind, fmi2Integer* value) {
