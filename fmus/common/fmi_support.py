@@ -23,12 +23,18 @@ fmi2GetReal and fmi2SetReal of inputs from it without calling Python (the shim's
 "Fast Real access" has the rules). This class keeps the mirror exact: it reads the inputs
 the shim has set before it runs (:meth:`_pull`) and writes back every value a call
 changes (:meth:`_push`); the shared flags say when outputs are stale (``_stale``).
+
+Compiled step. A model whose step is a compiled function of its inputs offers it
+(:meth:`LunarSlave.native_step`); the shim then runs the steps it may without Python
+(the shim's header, "Compiled step": finite inputs within their bounds, a finite positive
+step, the model in no error state and ready, :meth:`LunarSlave.native_ready`), and hands
+every other step to :meth:`do_step`, which does it or reports why it cannot. The outputs
+the shim computed are read back before Python next uses them (:meth:`_pull`).
 """
 import ctypes
 import math
 import os
 import struct
-import sys
 import traceback
 from abc import abstractmethod
 from operator import itemgetter
@@ -46,10 +52,11 @@ SYSTEM_STOP_TIME = 216.0
 SYSTEM_STEP = 0.005
 
 
-#: Flags shared with the status shim (status_shim.c: FAST_ENABLED, FAST_DIRTY, FAST_STALE):
-#: the shim may answer; it has set inputs since the model last read them; outputs must be
-#: recomputed before they are read.
-ENABLED, DIRTY, STALE = 0, 1, 2
+#: Flags shared with the status shim (status_shim.c: FAST_ENABLED, FAST_DIRTY, FAST_STALE,
+#: FAST_NATIVE, FAST_AHEAD): the shim may answer; it has set inputs since the model last
+#: read them; outputs must be recomputed before they are read; the shim may run the
+#: model's compiled step; it has, and its outputs are newer than the model's.
+ENABLED, DIRTY, STALE, NATIVE, AHEAD = range(5)
 #: What the shim may do with a value reference (status_shim.c: KIND_*): read it; set it
 #: (an input); setting it makes the outputs stale (an input of a model with feedthrough).
 KIND_READ, KIND_WRITE, KIND_FEED = 1, 2, 4
@@ -64,6 +71,34 @@ class FmuError(Exception):
 
 class DiscardStep(Exception):
     """Raised by ``step`` when the step cannot be completed (fmi2Discard)."""
+
+
+class NativeStep:
+    """A model's compiled step, for the shim (:meth:`LunarSlave.native_step`).
+
+    Parameters
+    ----------
+    function : ctypes function
+        ``int f(const void* context, const double* in, double* out)``: fills the results
+        ``out`` from the inputs ``in``; returns 0 when it did the step, anything else when
+        the Python step must do it (which then reports why it cannot), without having
+        changed anything outside ``out``.
+    context : ctypes object
+        What the function's first argument points to; held here while registered.
+    inputs : sequence of str
+        The variables whose values ``in`` holds, in order.
+    results : int
+        The number of results the function writes.
+    written : sequence of (int, str)
+        (index into the inputs then the results, output it is written to).
+    """
+
+    def __init__(self, function, context, inputs, results, written):
+        self.function = function
+        self.context = context
+        self.inputs = tuple(inputs)
+        self.results = results
+        self.written = tuple(written)
 
 
 def _number(value, missing=""):
@@ -171,14 +206,17 @@ class LunarSlave(Fmi2Slave):
         self._outputs = []
         self._parameters = []
         self._fixed_refs = set()  # value references of the fixed parameters
+        self._output_refs = set()
         self._feedthrough = False  # some output depends directly on an input
         self._failure = None
         self._initializing = False
         self._initialized = False  # exitInitializationMode has run
-        self._flags = (ctypes.c_int * 3)()  # ENABLED, DIRTY, STALE; the shim's once attached
+        self._flags = (ctypes.c_int * 5)()  # ENABLED ... AHEAD; the shim's once attached
         self._mirror = None  # the shim's Real values by value reference, once attached
         self._all_reals = self._input_view = self._output_view = None  # views (_view) of it
         self._shim_log = None  # the shim's lunarFastLog, once attached
+        self._shim_native = None  # the shim's lunarFastNative, once attached
+        self._native = None  # the NativeStep registered with the shim
         self._built_from = None  # the parameter values the model was built from
         self._bounded_inputs = None  # (input, min, max) of the bounded ones, at the first check
         self._input_values = None  # values -> tuple of the inputs' values, at the first check
@@ -238,6 +276,7 @@ class LunarSlave(Fmi2Slave):
         if unknown:
             raise ValueError(f"output {name!r} depends on {unknown}, which are not inputs "
                              "registered before it")
+        self._output_refs.add(len(self._names_by_ref))
         self._register(name, start, float, Fmi2Causality.output,
                        Fmi2Variability.continuous, unit, description, min, max)
         self.meta[name]["depends"] = tuple(depends)
@@ -276,6 +315,7 @@ class LunarSlave(Fmi2Slave):
         return [0] * len(vrs) if entry is None else entry[1](self._values)
 
     def set_real(self, vrs, new):
+        self._pull()  # the values pushed back below include those the shim holds
         entry = self._names(vrs, self._real_refs, "Real")
         if entry is not None and self._settable(vrs, entry[0]):
             self._values.update(zip(entry[0], new))
@@ -283,22 +323,33 @@ class LunarSlave(Fmi2Slave):
             self._push(self._all_reals)
 
     def set_integer(self, vrs, new):
+        self._pull()
         entry = self._names(vrs, self._int_refs, "Integer")
         if entry is not None and self._settable(vrs, entry[0]):
             self._values.update(zip(entry[0], new))
             self._stale = True
 
     def _settable(self, vrs, names):
-        """False, with an error logged, when the call sets a fixed parameter after
-        initialization (FMI 2.0: fixed parameters may be set only before
+        """False, with an error logged, when the call sets an output (FMI 2.0: outputs
+        are calculated, initial="calculated", and cannot be set) or a fixed parameter
+        after initialization (FMI 2.0: fixed parameters may be set only before
         exitInitializationMode); the call then sets nothing."""
-        if not self._initialized or self._fixed_refs.isdisjoint(vrs):
+        if self._output_refs.isdisjoint(vrs) and (
+                not self._initialized or self._fixed_refs.isdisjoint(vrs)):
             return True
-        fixed = [n for r, n in zip(vrs, names) if r in self._fixed_refs]
-        message = (f"fixed parameter{'s' if len(fixed) > 1 else ''} "
-                   f"{', '.join(repr(n) for n in fixed)} cannot be set after initialization "
-                   "(the model was built from the values at exitInitializationMode; set it "
-                   "before, or instantiate anew); nothing was set")
+        outputs = [n for r, n in zip(vrs, names) if r in self._output_refs]
+        if outputs:
+            message = (f"output{'s' if len(outputs) > 1 else ''} "
+                       f"{', '.join(repr(n) for n in outputs)} cannot be set: the model "
+                       "calculates its outputs (FMI 2.0: fmi2Set* sets inputs and "
+                       "parameters); nothing was set")
+        else:
+            fixed = [n for r, n in zip(vrs, names) if r in self._fixed_refs]
+            message = (f"fixed parameter{'s' if len(fixed) > 1 else ''} "
+                       f"{', '.join(repr(n) for n in fixed)} cannot be set after "
+                       "initialization (the model was built from the values at "
+                       "exitInitializationMode; set it before, or instantiate anew); "
+                       "nothing was set")
         if self.in_fmi:
             self.log(message, Fmi2Status.error)
             return False
@@ -316,10 +367,11 @@ class LunarSlave(Fmi2Slave):
 
     def _shim_path(self):
         """The FMU's binary (the status shim) that loaded this model: beside the
-        resources folder that holds the model's script module."""
-        script = Path(sys.modules[type(self).__module__].__file__)
+        instance's resources folder (the one pythonfmu passes; not the folder of the
+        model's module, which may be a copy imported earlier from elsewhere)."""
         platform, suffix = ("win64", ".dll") if os.name == "nt" else ("linux64", ".so")
-        return script.parent.parent / "binaries" / platform / f"{type(self).__name__}{suffix}"
+        return (Path(self.resources).parent / "binaries" / platform
+                / f"{type(self).__name__}{suffix}")
 
     def _kinds(self, inputs):
         """What the shim may do with each value reference (KIND_* bits), as bytes;
@@ -336,13 +388,13 @@ class LunarSlave(Fmi2Slave):
             return
         try:
             shim = ctypes.CDLL(str(self._shim_path()))
-            attach, shim_log = shim.lunarFastAttach, shim.lunarFastLog
+            attach, shim_log, native = shim.lunarFastAttach, shim.lunarFastLog, shim.lunarFastNative
         except (OSError, AttributeError, KeyError, TypeError):
             return
         n = len(self._names_by_ref)
         inputs = sorted(map(self._names_by_ref.index, self._inputs))
         values, flags = ctypes.POINTER(ctypes.c_double)(), ctypes.POINTER(ctypes.c_int)()
-        attach.restype = shim_log.restype = ctypes.c_int
+        attach.restype = shim_log.restype = native.restype = ctypes.c_int
         shim_log.argtypes = (ctypes.c_int, ctypes.c_char_p, ctypes.c_char_p)
         # do_step and this model for the shim's fmi2DoStep: the class's function (not a
         # bound method, which would be made anew at each access) and the model, both
@@ -350,8 +402,8 @@ class LunarSlave(Fmi2Slave):
         if not attach(ctypes.c_size_t(n), self._kinds(inputs), ctypes.py_object(type(self).do_step),
                       ctypes.py_object(self), ctypes.byref(values), ctypes.byref(flags)):
             return
-        self._shim_log = shim_log
-        shared = (ctypes.c_int * 3).from_address(ctypes.addressof(flags.contents))
+        self._shim_log, self._shim_native = shim_log, native
+        shared = (ctypes.c_int * 5).from_address(ctypes.addressof(flags.contents))
         shared[STALE] = self._flags[STALE]
         self._flags = shared
         self._mirror = (ctypes.c_double * max(n, 1)).from_address(
@@ -368,14 +420,54 @@ class LunarSlave(Fmi2Slave):
 
     def _enable(self):
         """The shim may answer in stepping mode only: in initialization mode every set
-        makes the outputs stale and every get rebuilds the model (_refresh_outputs)."""
-        self._flags[ENABLED] = self._initialized and not self._initializing
+        makes the outputs stale and every get rebuilds the model (_refresh_outputs).
+        In stepping mode it gets the model's compiled step (:meth:`native_step`) anew,
+        for the model as it is now built."""
+        self._flags[ENABLED] = enabled = self._initialized and not self._initializing
+        if enabled and self._shim_native is not None:
+            self._register_native(self.native_step() if self._failure is None else None)
+        self._arm()
+
+    def _register_native(self, native):
+        """Register the compiled step ``native`` (a NativeStep or None) with the shim."""
+        self._native = None
+        if native is None:
+            self._shim_native(None, None, ctypes.c_size_t(0), None, ctypes.c_size_t(0),
+                              ctypes.c_size_t(0), None, None, None, None)
+            return
+        index = self._names_by_ref.index
+        refs = [index(name) for name in native.inputs]
+        written = [(k, index(name)) for k, name in native.written]
+        bounds = [self.meta[name] for name in self._names_by_ref]
+        low = [-math.inf if m["min"] is None else float(m["min"]) for m in bounds]
+        high = [math.inf if m["max"] is None else float(m["max"]) for m in bounds]
+        n = len(self._names_by_ref)
+        if self._shim_native(
+                ctypes.cast(native.function, ctypes.c_void_p), ctypes.byref(native.context),
+                ctypes.c_size_t(len(refs)), (ctypes.c_uint * max(len(refs), 1))(*refs),
+                ctypes.c_size_t(native.results), ctypes.c_size_t(len(written)),
+                (ctypes.c_uint * max(len(written), 1))(*(k for k, _ in written)),
+                (ctypes.c_uint * max(len(written), 1))(*(r for _, r in written)),
+                (ctypes.c_double * max(n, 1))(*low), (ctypes.c_double * max(n, 1))(*high)):
+            self._native = native
+
+    def _arm(self):
+        """Let the shim run the compiled step from now on when one is registered, the
+        model is in no error state and ready for it (:meth:`native_ready`)."""
+        self._flags[NATIVE] = (self._native is not None and self._failure is None
+                               and self.native_ready())
 
     def _pull(self):
-        """Read the inputs the shim has set since the model last read them."""
-        if self._flags[DIRTY]:
-            self._flags[DIRTY] = 0
+        """Read the inputs the shim has set since the model last read them, and the
+        outputs of the compiled steps it has run since."""
+        flags = self._flags
+        if flags[DIRTY]:
+            flags[DIRTY] = 0
             names, _, layout, _ = self._input_view
+            self._values.update(zip(names, layout.unpack_from(self._mirror)))
+        if flags[AHEAD]:
+            flags[AHEAD] = 0
+            names, _, layout, _ = self._output_view
             self._values.update(zip(names, layout.unpack_from(self._mirror)))
 
     def _push(self, view):
@@ -450,6 +542,7 @@ class LunarSlave(Fmi2Slave):
             self.log(message, Fmi2Status.warning)
 
     def _fail(self, message):
+        self._flags[NATIVE] = 0  # every step reports the error state from now on
         if self._failure is None:
             self._failure = message
         if self.in_fmi:
@@ -528,6 +621,7 @@ class LunarSlave(Fmi2Slave):
         self._pull()
         done = self._guard(self._advance, current_time, step_size)
         self._push(self._output_view)
+        self._arm()
         return done
 
     def _advance(self, current_time, step_size):
@@ -549,6 +643,19 @@ class LunarSlave(Fmi2Slave):
         such outputs implement it."""
         raise NotImplementedError(f"{type(self).__name__} declares outputs that depend on "
                                   "inputs but no feedthrough")
+
+    def native_step(self):
+        """The model's step as a compiled function of its inputs (a NativeStep), which
+        the shim may run in place of :meth:`step` (module docstring, "Compiled step"), or
+        None (the default): every step runs in Python. Asked for in stepping mode, for
+        the model as it is built then; the function must compute what :meth:`step` does,
+        bit for bit, or decline the step."""
+        return None
+
+    def native_ready(self):
+        """True when the compiled step may stand for :meth:`step` in the model's present
+        state (asked after each Python step); the default: always."""
+        return True
 
     @abstractmethod
     def step(self, t, h):
@@ -587,7 +694,7 @@ class LunarSlave(Fmi2Slave):
 
     def _set_fmu_state(self, state):
         self._failure = None  # restoring a state is how a host recovers from an error
-        self._flags[DIRTY] = 0  # the state's inputs replace those set before
+        self._flags[DIRTY] = self._flags[AHEAD] = 0  # the state's values replace the shim's
         self._guard(self._restore, state)
         self._push(self._all_reals)
         self._enable()

@@ -25,8 +25,8 @@
  *     (see releaseCoreStateEarly);
  *   - answers fmi2GetReal and fmi2SetReal in stepping mode from a copy of the Real
  *     variables it shares with the Python model, without a call into Python, and calls
- *     the model's do_step itself, without pythonfmu's bridge (see "Fast Real access"
- *     below).
+ *     the model's do_step itself, without pythonfmu's bridge, or the model's compiled
+ *     step, without Python (see "Fast Real access" and "Compiled step" below).
  * The message text is forwarded as "%s" data, never as a format string.
  */
 #ifdef _WIN32
@@ -145,11 +145,40 @@ typedef struct {
  *   - any other call, a reference that is not of the kind, or a disabled view (the model
  *     is not in stepping mode) goes to Python as before, which reports what is wrong.
  * The model keeps the mirror exact: it writes back every value a Python call changes.
+ *
+ * Compiled step. A model whose step is a compiled function of its inputs (no state of
+ * its own) also registers that function (lunarFastNative): fmi2DoStep then calls it on
+ * the mirror, without Python at all, when the model allows it (FAST_NATIVE, which the
+ * model clears while it is in an error state or needs its Python step), the step size
+ * is finite and positive and every input is finite and within its bounds. The function
+ * gets the values of its input references in order and fills its results; it returns 0
+ * when it has done the step, and then this shim writes the results (and inputs to be
+ * echoed) into their outputs and marks them newer than the model's own (FAST_AHEAD: the
+ * model reads them back before it next runs). Anything else it returns, and every case
+ * the checks exclude, goes to the model's Python do_step, which does the same step or
+ * reports, with its message, why it cannot: the compiled step never logs.
+ *
  * The results are the same numbers as through Python (tests/test_fast_access.py); with
  * LUNAR_FMU_FAST_ACCESS=0 in the environment the model does not attach.
  */
-enum { FAST_ENABLED, FAST_DIRTY, FAST_STALE, FAST_FLAGS };
+enum { FAST_ENABLED, FAST_DIRTY, FAST_STALE, FAST_NATIVE, FAST_AHEAD, FAST_FLAGS };
 enum { KIND_READ = 1, KIND_WRITE = 2, KIND_FEED = 4 };
+
+/* A model's compiled step: results from the inputs, 0 when done (see "Compiled step"). */
+typedef int (*NativeStep)(const void* context, const double* in, double* out);
+
+typedef struct {
+    NativeStep step;     /* NULL: none registered */
+    const void* context; /* the model's (borrowed) */
+    size_t nIn, nOut, nWritten, nChecked;
+    unsigned* in;        /* value references of the inputs, in the function's order */
+    unsigned* from;      /* written: buffer[from[j]] -> values[to[j]] */
+    unsigned* to;
+    unsigned* checked;   /* the model's inputs, with their bounds */
+    double* low;
+    double* high;
+    double* buffer;      /* nIn inputs, then nOut results */
+} Native;
 
 typedef struct {
     size_t n;
@@ -158,6 +187,7 @@ typedef struct {
     int flags[FAST_FLAGS];
     void* step;  /* the model's do_step function (a borrowed PyObject*) */
     void* model; /* the model object (borrowed) */
+    Native native;
 } Fast;
 
 /* The Python C API the fast doStep uses, looked up once in the process's Python. */
@@ -171,8 +201,20 @@ typedef struct {
     int ready; /* 1: found; -1: missing (doStep is forwarded) */
 } PythonApi;
 
+static void freeNative(Native* n) {
+    free(n->in);
+    free(n->from);
+    free(n->to);
+    free(n->checked);
+    free(n->low);
+    free(n->high);
+    free(n->buffer);
+    memset(n, 0, sizeof(*n));
+}
+
 static void freeFast(Fast* f) {
     if (!f) return;
+    freeNative(&f->native);
     free(f->values);
     free(f->kinds);
     free(f);
@@ -625,12 +667,29 @@ static fmi2Status fastStep(Shim* s, fmi2Real t, fmi2Real h) {
     return ok ? fmi2OK : fmi2Discard;
 }
 
+/* The model's compiled step on the mirror (see "Compiled step"): 1 when it was done. */
+static int nativeStep(Fast* f, fmi2Real h) {
+    Native* n = &f->native;
+    if (!n->step || !f->flags[FAST_NATIVE] || !(isfinite(h) && h > 0.0)) return 0;
+    for (size_t i = 0; i < n->nChecked; ++i) {
+        double v = f->values[n->checked[i]];
+        if (!isfinite(v) || v < n->low[i] || v > n->high[i]) return 0;
+    }
+    for (size_t i = 0; i < n->nIn; ++i) n->buffer[i] = f->values[n->in[i]];
+    if (n->step(n->context, n->buffer, n->buffer + n->nIn) != 0) return 0;
+    for (size_t j = 0; j < n->nWritten; ++j) f->values[n->to[j]] = n->buffer[n->from[j]];
+    f->flags[FAST_STALE] = 0; /* the outputs follow the inputs set */
+    f->flags[FAST_AHEAD] = 1;
+    return 1;
+}
+
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
                       fmi2Real communicationStepSize, fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
     Fast* f = fastView(c);
     BEGIN(c)
     calling = s;
-    fmi2Status status = f && f->step && pythonApi()
+    fmi2Status status = f && nativeStep(f, communicationStepSize) ? fmi2OK
+        : f && f->step && pythonApi()
         ? fastStep(s, currentCommunicationPoint, communicationStepSize)
         : core.doStep(s->core, currentCommunicationPoint, communicationStepSize,
                       noSetFMUStatePriorToCurrentPoint);
@@ -720,6 +779,70 @@ SHIM_EXPORT int lunarFastAttach(size_t n, const unsigned char* kinds, void* step
     s->fast = f;
     *values = f->values;
     *flags = f->flags;
+    return 1;
+}
+
+/* A copy of ``count`` value references, each below ``limit``; NULL when one is not (or
+ * memory is short). */
+static unsigned* copyRefs(const unsigned* refs, size_t count, size_t limit) {
+    unsigned* copy = (unsigned*)malloc((count ? count : 1) * sizeof(unsigned));
+    for (size_t i = 0; copy && i < count; ++i) {
+        if (refs[i] >= limit) {
+            free(copy);
+            return NULL;
+        }
+        copy[i] = refs[i];
+    }
+    return copy;
+}
+
+/*
+ * Called by the Python model (through ctypes) from inside a call this shim forwards for
+ * its instance, after lunarFastAttach: registers the model's compiled step (see
+ * "Compiled step"), replacing one registered before; NULL ``step`` removes it.
+ * ``step(context, in, out)`` gets the values of the ``nIn`` value references ``in`` and
+ * fills ``nOut`` results; the buffer of inputs then results is written, buffer[from[j]]
+ * into the value reference to[j], for the ``nWritten`` pairs. ``low`` and ``high`` are the
+ * bounds by value reference (n each; read for the inputs). ``context`` is borrowed: the
+ * model keeps it alive while it is registered. Returns 0 (nothing registered) for a
+ * reference outside the view, a buffer index outside the buffer, no call being forwarded
+ * on this thread, or short memory.
+ */
+SHIM_EXPORT int lunarFastNative(void* step, const void* context, size_t nIn, const unsigned* in,
+                                size_t nOut, size_t nWritten, const unsigned* from,
+                                const unsigned* to, const double* low, const double* high) {
+    Shim* s = calling;
+    if (!s || !s->fast) return 0;
+    Fast* f = s->fast;
+    freeNative(&f->native);
+    if (!step) return 1;
+    if ((nIn && !in) || (nWritten && (!from || !to)) || !low || !high) return 0;
+    Native n = {0};
+    for (size_t r = 0; r < f->n; ++r) n.nChecked += (f->kinds[r] & KIND_WRITE) != 0;
+    n.in = copyRefs(in, nIn, f->n);
+    n.from = copyRefs(from, nWritten, nIn + nOut);
+    n.to = copyRefs(to, nWritten, f->n);
+    n.checked = (unsigned*)malloc((n.nChecked ? n.nChecked : 1) * sizeof(unsigned));
+    n.low = (double*)malloc((n.nChecked ? n.nChecked : 1) * sizeof(double));
+    n.high = (double*)malloc((n.nChecked ? n.nChecked : 1) * sizeof(double));
+    n.buffer = (double*)calloc(nIn + nOut ? nIn + nOut : 1, sizeof(double));
+    if (!n.in || !n.from || !n.to || !n.checked || !n.low || !n.high || !n.buffer) {
+        freeNative(&n);
+        return 0;
+    }
+    size_t k = 0;
+    for (size_t r = 0; r < f->n; ++r) {
+        if (!(f->kinds[r] & KIND_WRITE)) continue;
+        n.checked[k] = (unsigned)r;
+        n.low[k] = low[r];
+        n.high[k++] = high[r];
+    }
+    *(void**)&n.step = step;
+    n.context = context;
+    n.nIn = nIn;
+    n.nOut = nOut;
+    n.nWritten = nWritten;
+    f->native = n;
     return 1;
 }
 

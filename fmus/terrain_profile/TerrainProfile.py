@@ -7,12 +7,13 @@ query abscissa (:class:`terrain_profile.rim_envelope.RimEnvelope`, compiled wher
 0: the profile point).
 See readme.md for the variables, surface codes and models.
 """
+import ctypes
 import math
 from operator import itemgetter
 
 from pythonfmu import Fmi2Slave  # noqa: F401  (pythonfmu looks for this import)
 
-from terrain_profile.fmi_support import LunarSlave
+from terrain_profile.fmi_support import LunarSlave, NativeStep
 from terrain_profile.profile import (DEFAULT_LENGTH, DEFAULT_RESOLUTION, DEFAULT_RUN_IN,
                                      MAX_LENGTH, MAX_RUN_IN, MAX_SEED, SURFACES,
                                      build_profile)
@@ -74,7 +75,9 @@ class TerrainProfile(LunarSlave):
         self.output("rms", unit="m", description="RMS height of the synthesized rough section")
         self._profile = None
         self._envelope = None
-        self._outside_logged = set()
+        # per wheel: whether a query before the start, beyond the end, has been reported
+        # (shared with the compiled step, which leaves an unreported one to Python)
+        self._reported = (ctypes.c_int * (2 * len(WHEELS)))()
 
     def build(self):
         self._profile = build_profile(
@@ -104,12 +107,25 @@ class TerrainProfile(LunarSlave):
             if not 0.0 <= x <= x_end:
                 self._warn_outside(i, x, height)
 
+    def native_step(self):
+        """The compiled envelope as the step (RimEnvelope.compiled_step): each query's
+        height and slope into its outputs, as _answer_queries; a query outside the
+        profile that has not been reported goes to Python, which reports it."""
+        compiled = self._envelope.compiled_step(self._reported)
+        if compiled is None:
+            return None
+        first = len(QUERIES)  # the results follow the inputs: 3 per query
+        written = [(first + 3 * k + j, name) for k, (_, _, height, slope) in enumerate(QUERIES)
+                   for j, name in ((0, height), (1, slope))]
+        return NativeStep(*compiled, [x for _, x, _, _ in QUERIES], 3 * len(QUERIES), written)
+
     def _warn_outside(self, wheel, x, height):
         """Log once per wheel and end that a query left the profile."""
         side = "before the start" if x < 0.0 else "beyond the end"
-        if (wheel, side) in self._outside_logged:
+        reported = 2 * (wheel - 1) + (x >= 0.0)
+        if self._reported[reported]:
             return
-        self._outside_logged.add((wheel, side))
+        self._reported[reported] = 1
         self.warn(f"x[{wheel}] = {x:g} m is outside the profile [0, {self._profile.x_end:g}] m "
                   f"({side}): flat continuation at height {height:g} m, slope 0 "
                   "(logged once per wheel and end)")

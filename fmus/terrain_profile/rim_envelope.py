@@ -31,6 +31,7 @@ References
 .. [2] J. P. Pauwelussen, Essentials of Vehicle Dynamics, 2015, chapter 3 (the enveloping
    of road unevenness by the contact patch).
 """
+import ctypes
 import math
 from functools import lru_cache
 
@@ -161,6 +162,15 @@ class RimEnvelope:
     def native(self):
         """True when the compiled twin computes the planes."""
         return self._native is not None
+
+    def compiled_step(self, quiet):
+        """(``rim_step`` of the compiled library, its RimStep for ``len(quiet) // 2``
+        queries with the reported-ends flags ``quiet``) where the compiled twin computes
+        the planes, else None: the FMU's compiled step (TerrainProfile.native_step)."""
+        if self._native is None:
+            return None
+        function = load_compiled(rim_native.LIBRARY, "rim_step", ctypes.c_int)
+        return None if function is None else (function, self._native.step_context(quiet))
 
     def planes(self, xs):
         """(height [m], slope angle [rad]) of the contact plane under each rim centre.

@@ -77,3 +77,23 @@ void rim_contact(const Cubic *profile, const Rim *rim, const double *x, long n, 
         out[3 * q + 2] = contact;
     }
 }
+
+/* TerrainProfile's compiled step (fmus/common/status_shim.c, "Compiled step"): the planes
+ * of rim_contact under the count rim centres x. quiet[2 q] and quiet[2 q + 1] are set once
+ * the FMU has reported that query q left the profile before its start or beyond its end;
+ * until then such a query is declined (returns 1), so that the Python step reports it. */
+typedef struct {
+    const Cubic *profile;
+    const Rim *rim;
+    long count;
+    const int *quiet;
+} RimStep;
+
+int rim_step(const RimStep *s, const double *x, double *out)
+{
+    for (long q = 0; q < s->count; q++)
+        if ((x[q] < 0.0 && !s->quiet[2 * q]) || (x[q] > s->profile->x_end && !s->quiet[2 * q + 1]))
+            return 1;
+    rim_contact(s->profile, s->rim, x, s->count, out);
+    return 0;
+}

@@ -35,6 +35,13 @@ class Rim(ctypes.Structure):
                 + [(name, _DOUBLES) for name in ("theta", "r_sin", "r_cos")])
 
 
+class RimStep(ctypes.Structure):
+    """Mirror of the C struct ``RimStep`` in rim_envelope_core.c (the context of the
+    FMU's compiled step, ``rim_step``)."""
+    _fields_ = [("profile", ctypes.POINTER(Cubic)), ("rim", ctypes.POINTER(Rim)),
+                ("count", ctypes.c_long), ("quiet", ctypes.POINTER(ctypes.c_int))]
+
+
 def _doubles(values):
     """A ctypes array holding a copy of ``values`` (float64)."""
     values = np.ascontiguousarray(values, dtype=float)
@@ -73,6 +80,15 @@ class NativeRim:
         self._refs = (ctypes.byref(self._cubic), ctypes.byref(self._rim))
         self._function = function
         self._size = 0
+
+    def step_context(self, quiet):
+        """The RimStep of this profile and rim for ``len(quiet) // 2`` queries, with the
+        reported-ends flags ``quiet`` (a ctypes int array, see rim_step); it keeps this
+        object alive."""
+        context = RimStep(ctypes.pointer(self._cubic), ctypes.pointer(self._rim),
+                          len(quiet) // 2, quiet)
+        context.owner = self
+        return context
 
     def contact(self, xs):
         """Planes under the rim centres ``xs`` (finite floats [m]).

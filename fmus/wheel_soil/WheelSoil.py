@@ -11,7 +11,7 @@ from operator import itemgetter
 from pythonfmu import Fmi2Slave  # noqa: F401  (pythonfmu looks for this import)
 
 from wheel_soil.contact import SinkageOutOfRange, WheelSoilModel
-from wheel_soil.fmi_support import DiscardStep, LunarSlave
+from wheel_soil.fmi_support import DiscardStep, LunarSlave, NativeStep
 from wheel_soil.geometry import GEOMETRY, PARAMETER_NAMES, VaneWheel
 from wheel_soil.soils import SOIL_FIELDS, SOIL_SETS, SOIL_UNITS, Soil, soil_by_code
 
@@ -190,6 +190,21 @@ class WheelSoil(LunarSlave):
                       f"{[self[n] for n in self._origin_names]}), the next step evaluates "
                       "the inputs it gets")
         self._stepped = True
+
+    def native_step(self):
+        """The compiled evaluation as the step (WheelSoilModel.compiled_step): the
+        results into the outputs, the first four inputs into origin.*, as _update."""
+        compiled = self.contact_model.compiled_step()
+        if compiled is None:
+            return None
+        first = len(MODEL_INPUTS)
+        written = ([(first + k, name) for k, name in enumerate(self._output_names)]
+                   + list(enumerate(self._origin_names)))
+        return NativeStep(*compiled, MODEL_INPUTS, len(self._output_names), written)
+
+    def native_ready(self):
+        """After the first step: the first one may need the all-zero-inputs rule."""
+        return self._stepped
 
     def get_state(self):
         return {"stepped": self._stepped}

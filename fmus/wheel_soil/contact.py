@@ -152,6 +152,15 @@ class WheelSoilModel:
         """True when the compiled twin evaluates (:meth:`evaluate` hands over to it)."""
         return self._native is not None
 
+    def compiled_step(self):
+        """(``wheel_soil_step`` of the compiled library, the Core it takes) where the
+        compiled twin evaluates, else None: :meth:`values` without the Python, the FMU's
+        compiled step (WheelSoil.native_step)."""
+        if self._native is None:
+            return None
+        function = load_compiled(soil_native.LIBRARY, "wheel_soil_step", ctypes.c_int)
+        return None if function is None else (function, self._native.core)
+
     def values(self, state):
         """:meth:`evaluate` for ``state`` = (z, vx, vz, omega, angle, ground_height,
         slope), as a tuple of the 27 values in the order of ContactForces' fields (the

@@ -69,6 +69,11 @@ class NativeEvaluation:
         self._pack_state = struct.Struct("7d").pack_into
         self._unpack_out = struct.Struct(f"{OUT_SIZE}d").unpack_from
 
+    @property
+    def core(self):
+        """The C struct Core of this model's constants (the compiled step's context)."""
+        return self._keep
+
     def evaluate(self, state):
         """The 27 results for state (z, vx, vz, omega, angle, ground height, slope).
 

@@ -298,3 +298,15 @@ int wheel_soil_evaluate(const Core* p, const double* state, double* out) {
     out[25] = pull;
     return 0;
 }
+
+/*
+ * WheelSoil's compiled step (fmus/common/status_shim.c, "Compiled step"): in = z, vx,
+ * vz, omega, angle, ground height, slope (the FMU's MODEL_INPUTS), out: the 27 results of
+ * wheel_soil_evaluate. Declines (returns 1, for the Python step to report) a slope outside
+ * (-pi/2, pi/2), as WheelSoil._update rejects it, and a sinkage that reaches the radius.
+ */
+int wheel_soil_step(const Core* p, const double* in, double* out) {
+    const double half_pi = 0.5 * 3.141592653589793; /* Python's 0.5 * math.pi */
+    if (!(fabs(in[6]) < half_pi)) return 1;
+    return wheel_soil_evaluate(p, in, out);
+}
