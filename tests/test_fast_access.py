@@ -259,3 +259,133 @@ def test_a_discarded_step_its_message_and_the_last_successful_time_are_pythonfmu
     finally:
         fast.close()
         slow.close()
+
+
+# -- the compiled step (status_shim.c, "Compiled step") --------------------------------
+def counted_steps(model):
+    """{"step": n}: the calls of the Python model's own step (what a compiled step
+    replaces; _advance looks it up on the instance)."""
+    calls = {"step": 0}
+    step = model.step
+
+    def counting(*args):
+        calls["step"] += 1
+        return step(*args)
+    model.step = counting
+    return calls
+
+
+@pytest.mark.parametrize("fmu, python_steps", [("WheelSoil", 1), ("TerrainProfile", 0),
+                                               ("RoverPlanar", 5)])
+def test_the_compiled_step_stands_for_the_python_step_with_the_same_numbers(
+        fmu, python_steps, monkeypatch):
+    """WheelSoil's first step (which may need the all-inputs-zero rule) and every
+    RoverPlanar step run in Python; the other steps are the compiled ones."""
+    fast = started(fmu, f"compiled-{fmu}", True, monkeypatch)
+    slow = started(fmu, f"python-{fmu}", False, monkeypatch)
+    try:
+        fast_steps = counted_steps(python_model(f"compiled-{fmu}"))
+        slow_steps = counted_steps(python_model(f"python-{fmu}"))
+        assert run(fast) == run(slow)
+        assert fast_steps["step"] == python_steps and slow_steps["step"] == 5
+    finally:
+        fast.close()
+        slow.close()
+
+
+def step_outcomes(inst, inputs_per_step):
+    """[(status, messages logged, outputs)] of doStep after setting each {name: value} in
+    turn (status 0: fmi2OK or fmi2Warning)."""
+    names = outputs(inst)
+    record = []
+    for k, inputs in enumerate(inputs_per_step):
+        inst.set(inputs)
+        first = len(inst.messages)
+        try:
+            inst.step(k * H, H)
+            status = 0
+        except FmuCallError as exc:
+            status = exc.status
+        record.append((status, inst.messages[first:], inst.get(names)))
+    return record
+
+
+def test_steps_the_compiled_step_declines_are_reported_by_python_as_before(monkeypatch):
+    """A sinkage that reaches the radius (fmi2Discard), then a good step again, a slope
+    outside (-pi/2, pi/2) and a non-finite input (fmi2Error), then the error state: the
+    same statuses, messages and outputs as the Python path, each declined step run in
+    Python and the good ones compiled."""
+    good = CASES["WheelSoil"][1]
+    sequence = [good, {**good, "wheel.z": -0.5}, good, good, {**good, "ground.slope": 2.0},
+                good, {"wheel.vx": float("nan")}]
+    records = []
+    for fast in (True, False):
+        name = f"declined-{fast}"
+        inst = started("WheelSoil", name, fast, monkeypatch)
+        try:
+            steps = counted_steps(python_model(name))
+            records.append(step_outcomes(inst, sequence))
+            if fast:
+                # the first step, the discarded one and the one after it (the first after
+                # a discard is compiled: the model is ready again), the slope error; then
+                # the error state keeps every step in Python
+                assert steps["step"] == 3
+        finally:
+            inst.close()
+    fast_record, python_record = records
+    assert fast_record == python_record
+    statuses = [status for status, _, _ in fast_record]
+    assert statuses == [0, 2, 0, 0, 3, 3, 3]
+    assert "reaches the wheel radius" in " ".join(fast_record[1][1])
+    assert "'ground.slope' = 2 rad is out of range" in " ".join(fast_record[4][1])
+    assert "error state" in " ".join(fast_record[5][1])
+
+
+def test_a_query_outside_the_profile_is_reported_once_by_python_then_compiled(monkeypatch):
+    inside = CASES["TerrainProfile"][1]
+    before = {**inside, "x[2]": -0.4}
+    sequence = [inside, before, {**before, "x[2]": -0.5}, inside, before]
+    records = []
+    for fast in (True, False):
+        name = f"outside-{fast}"
+        inst = started("TerrainProfile", name, fast, monkeypatch)
+        try:
+            steps = counted_steps(python_model(name))
+            records.append(step_outcomes(inst, sequence))
+            if fast:
+                assert steps["step"] == 1  # the step that reported it
+        finally:
+            inst.close()
+    assert records[0] == records[1]
+    warned = [messages for _, messages, _ in records[0]]
+    assert [len(m) for m in warned] == [0, 1, 0, 0, 0]
+    assert "x[2] = -0.4 m is outside the profile" in warned[1][0]
+
+
+@pytest.mark.parametrize("fmu", ["WheelSoil", "TerrainProfile"])
+def test_a_state_saved_after_compiled_steps_holds_their_outputs(fmu, monkeypatch):
+    inst = started(fmu, f"compiled-state-{fmu}", True, monkeypatch)
+    try:
+        after_three = run(inst, steps=3)[-1]
+        state = inst.fmu.getFMUstate()
+        run(inst, steps=2)
+        inst.fmu.setFMUstate(state)
+        inst.fmu.freeFMUstate(state)
+        assert inst.get(outputs(inst)) == after_three
+    finally:
+        inst.close()
+
+
+def test_an_output_cannot_be_set(monkeypatch):
+    """FMI 2.0: outputs are calculated (no initial="exact"), fmi2SetReal of one is an
+    error and sets nothing, also together with an input."""
+    inst = started("WheelSoil", "set-output", True, monkeypatch)
+    try:
+        inst.step(0.0, H)
+        before = inst.get(["force.z", "wheel.vx"])
+        with pytest.raises(FmuCallError) as caught:
+            inst.set_real(inst.refs(["wheel.vx", "force.z"]), [0.3, 1.0])
+        assert "output 'force.z' cannot be set" in " ".join(caught.value.messages)
+        assert inst.get(["force.z", "wheel.vx"]) == before
+    finally:
+        inst.close()
