@@ -248,10 +248,19 @@ def test_a_discarded_step_its_message_and_the_last_successful_time_are_pythonfmu
     fast = started("RoverPlanar", "discard-fast", True, monkeypatch)
     slow = started("RoverPlanar", "discard-slow", False, monkeypatch)
     try:
-        calls = Counted(python_model("discard-fast")).calls
+        model = python_model("discard-fast")
+        calls, steps = Counted(model).calls, counted_steps(model)
         record = stepped_until_discard(fast)
         assert record == stepped_until_discard(slow)
         assert calls["do_step"] == 0
+        # the compiled step declined the blow-up and put Chipmunk back: the Python step
+        # started from the same state and found the same blow-up, and the state after it
+        # is the Python path's
+        assert steps["step"] == 1
+        assert fast.get(outputs(fast)) == slow.get(outputs(slow))
+        fast_state, slow_state = fast.fmu.getFMUstate(), slow.fmu.getFMUstate()
+        assert (fast.fmu.serializeFMUstate(fast_state)
+                == slow.fmu.serializeFMUstate(slow_state))
         status, messages, last = record[-1]
         k = len(record) - 1
         assert status == 2 and any("blow-up" in m for m in messages), messages
@@ -276,11 +285,11 @@ def counted_steps(model):
 
 
 @pytest.mark.parametrize("fmu, python_steps", [("WheelSoil", 1), ("TerrainProfile", 0),
-                                               ("RoverPlanar", 5)])
+                                               ("RoverPlanar", 0)])
 def test_the_compiled_step_stands_for_the_python_step_with_the_same_numbers(
         fmu, python_steps, monkeypatch):
-    """WheelSoil's first step (which may need the all-inputs-zero rule) and every
-    RoverPlanar step run in Python; the other steps are the compiled ones."""
+    """WheelSoil's first step (which may need the all-inputs-zero rule) runs in Python;
+    the other steps are the compiled ones."""
     fast = started(fmu, f"compiled-{fmu}", True, monkeypatch)
     slow = started(fmu, f"python-{fmu}", False, monkeypatch)
     try:
@@ -362,7 +371,7 @@ def test_a_query_outside_the_profile_is_reported_once_by_python_then_compiled(mo
     assert "x[2] = -0.4 m is outside the profile" in warned[1][0]
 
 
-@pytest.mark.parametrize("fmu", ["WheelSoil", "TerrainProfile"])
+@pytest.mark.parametrize("fmu", ["WheelSoil", "TerrainProfile", "RoverPlanar"])
 def test_a_state_saved_after_compiled_steps_holds_their_outputs(fmu, monkeypatch):
     inst = started(fmu, f"compiled-state-{fmu}", True, monkeypatch)
     try:
@@ -389,3 +398,31 @@ def test_an_output_cannot_be_set(monkeypatch):
         assert inst.get(["force.z", "wheel.vx"]) == before
     finally:
         inst.close()
+
+
+@pytest.mark.parametrize("parameters, h", [
+    ({"speed_control.mode": 0}, H),  # the wheels' speed only, no vehicle speed loop
+    ({}, 0.013),  # a step that is no multiple of step.internal
+    ({"step.internal": 0.02}, H)])  # the loads' stability bound sets the internal step
+def test_the_rover_compiled_step_in_its_modes_gives_the_python_numbers(
+        parameters, h, monkeypatch):
+    inputs = {**CASES["RoverPlanar"][1], **{f"wheel[{i}].cz": 2e3 for i in (1, 2, 3)}}
+    records = []
+    for fast in (True, False):
+        monkeypatch.setenv("LUNAR_FMU_FAST_ACCESS", "1" if fast else "0")
+        name = f"rover-modes-{fast}"
+        inst = FmuInstance(ensure_fmu("RoverPlanar"), name)
+        try:
+            inst.enter_initialization(parameters)
+            inst.exit_initialization()
+            steps = counted_steps(python_model(name))
+            record = []
+            for k in range(20):
+                inst.set(moved(inputs, k))
+                inst.step(k * h, h)
+                record.append(inst.get(outputs(inst)))
+            records.append(record)
+            assert steps["step"] == (0 if fast else 20)
+        finally:
+            inst.close()
+    assert records[0] == records[1]

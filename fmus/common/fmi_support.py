@@ -79,26 +79,33 @@ class NativeStep:
     Parameters
     ----------
     function : ctypes function
-        ``int f(const void* context, const double* in, double* out)``: fills the results
-        ``out`` from the inputs ``in``; returns 0 when it did the step, anything else when
-        the Python step must do it (which then reports why it cannot), without having
-        changed anything outside ``out``.
+        ``int f(void* context, const double* in, double* out, double h)``: fills the
+        results ``out`` from the inputs ``in`` over a step of ``h`` [s]; returns 0 when it
+        did the step, anything else when the Python step must do it (which then reports
+        why it cannot), without having changed anything.
     context : ctypes object
-        What the function's first argument points to; held here while registered.
+        What the function's first argument points to: the model's constants, and the
+        state the function advances, if any; held here while registered.
     inputs : sequence of str
         The variables whose values ``in`` holds, in order.
     results : int
         The number of results the function writes.
     written : sequence of (int, str)
         (index into the inputs then the results, output it is written to).
+    pull, push : callable or None
+        For a function with a state: ``pull()`` reads it from the context into the model
+        (before the model next runs in Python after compiled steps), ``push()`` writes the
+        model's into the context (after each step the model runs itself).
     """
 
-    def __init__(self, function, context, inputs, results, written):
+    def __init__(self, function, context, inputs, results, written, pull=None, push=None):
         self.function = function
         self.context = context
         self.inputs = tuple(inputs)
         self.results = results
         self.written = tuple(written)
+        self.pull = pull
+        self.push = push
 
 
 def _number(value, missing=""):
@@ -430,6 +437,7 @@ class LunarSlave(Fmi2Slave):
 
     def _register_native(self, native):
         """Register the compiled step ``native`` (a NativeStep or None) with the shim."""
+        self._pull()  # what the one registered before has computed
         self._native = None
         if native is None:
             self._shim_native(None, None, ctypes.c_size_t(0), None, ctypes.c_size_t(0),
@@ -453,9 +461,13 @@ class LunarSlave(Fmi2Slave):
 
     def _arm(self):
         """Let the shim run the compiled step from now on when one is registered, the
-        model is in no error state and ready for it (:meth:`native_ready`)."""
-        self._flags[NATIVE] = (self._native is not None and self._failure is None
+        model is in no error state and ready for it (:meth:`native_ready`); give it the
+        model's state."""
+        native = self._native
+        self._flags[NATIVE] = (native is not None and self._failure is None
                                and self.native_ready())
+        if native is not None and native.push is not None:
+            native.push()
 
     def _pull(self):
         """Read the inputs the shim has set since the model last read them, and the
@@ -469,6 +481,8 @@ class LunarSlave(Fmi2Slave):
             flags[AHEAD] = 0
             names, _, layout, _ = self._output_view
             self._values.update(zip(names, layout.unpack_from(self._mirror)))
+            if self._native is not None and self._native.pull is not None:
+                self._native.pull()
 
     def _push(self, view):
         """Write the values of a view (:meth:`_view`) into the shim's mirror."""

@@ -146,15 +146,16 @@ typedef struct {
  *     is not in stepping mode) goes to Python as before, which reports what is wrong.
  * The model keeps the mirror exact: it writes back every value a Python call changes.
  *
- * Compiled step. A model whose step is a compiled function of its inputs (no state of
- * its own) also registers that function (lunarFastNative): fmi2DoStep then calls it on
+ * Compiled step. A model whose step is a compiled function (of its inputs, and of a state
+ * it keeps in the function's context) also registers that function (lunarFastNative): fmi2DoStep then calls it on
  * the mirror, without Python at all, when the model allows it (FAST_NATIVE, which the
  * model clears while it is in an error state or needs its Python step), the step size
  * is finite and positive and every input is finite and within its bounds. The function
  * gets the values of its input references in order and fills its results; it returns 0
  * when it has done the step, and then this shim writes the results (and inputs to be
  * echoed) into their outputs and marks them newer than the model's own (FAST_AHEAD: the
- * model reads them back before it next runs). Anything else it returns, and every case
+ * model reads them, and its state, back before it next runs). A declined step must have
+ * changed nothing. Anything else it returns, and every case
  * the checks exclude, goes to the model's Python do_step, which does the same step or
  * reports, with its message, why it cannot: the compiled step never logs.
  *
@@ -164,12 +165,13 @@ typedef struct {
 enum { FAST_ENABLED, FAST_DIRTY, FAST_STALE, FAST_NATIVE, FAST_AHEAD, FAST_FLAGS };
 enum { KIND_READ = 1, KIND_WRITE = 2, KIND_FEED = 4 };
 
-/* A model's compiled step: results from the inputs, 0 when done (see "Compiled step"). */
-typedef int (*NativeStep)(const void* context, const double* in, double* out);
+/* A model's compiled step: results from the inputs over a step of h, 0 when done (see
+ * "Compiled step"). */
+typedef int (*NativeStep)(void* context, const double* in, double* out, double h);
 
 typedef struct {
     NativeStep step;     /* NULL: none registered */
-    const void* context; /* the model's (borrowed) */
+    void* context;       /* the model's (borrowed): its constants, and its state if any */
     size_t nIn, nOut, nWritten, nChecked;
     unsigned* in;        /* value references of the inputs, in the function's order */
     unsigned* from;      /* written: buffer[from[j]] -> values[to[j]] */
@@ -676,7 +678,7 @@ static int nativeStep(Fast* f, fmi2Real h) {
         if (!isfinite(v) || v < n->low[i] || v > n->high[i]) return 0;
     }
     for (size_t i = 0; i < n->nIn; ++i) n->buffer[i] = f->values[n->in[i]];
-    if (n->step(n->context, n->buffer, n->buffer + n->nIn) != 0) return 0;
+    if (n->step(n->context, n->buffer, n->buffer + n->nIn, h) != 0) return 0;
     for (size_t j = 0; j < n->nWritten; ++j) f->values[n->to[j]] = n->buffer[n->from[j]];
     f->flags[FAST_STALE] = 0; /* the outputs follow the inputs set */
     f->flags[FAST_AHEAD] = 1;
@@ -800,15 +802,16 @@ static unsigned* copyRefs(const unsigned* refs, size_t count, size_t limit) {
  * Called by the Python model (through ctypes) from inside a call this shim forwards for
  * its instance, after lunarFastAttach: registers the model's compiled step (see
  * "Compiled step"), replacing one registered before; NULL ``step`` removes it.
- * ``step(context, in, out)`` gets the values of the ``nIn`` value references ``in`` and
- * fills ``nOut`` results; the buffer of inputs then results is written, buffer[from[j]]
+ * ``step(context, in, out, h)`` gets the values of the ``nIn`` value references ``in`` and
+ * the step size, and fills ``nOut`` results (a model with a state keeps it in
+ * ``context``); the buffer of inputs then results is written, buffer[from[j]]
  * into the value reference to[j], for the ``nWritten`` pairs. ``low`` and ``high`` are the
  * bounds by value reference (n each; read for the inputs). ``context`` is borrowed: the
  * model keeps it alive while it is registered. Returns 0 (nothing registered) for a
  * reference outside the view, a buffer index outside the buffer, no call being forwarded
  * on this thread, or short memory.
  */
-SHIM_EXPORT int lunarFastNative(void* step, const void* context, size_t nIn, const unsigned* in,
+SHIM_EXPORT int lunarFastNative(void* step, void* context, size_t nIn, const unsigned* in,
                                 size_t nOut, size_t nWritten, const unsigned* from,
                                 const unsigned* to, const double* low, const double* high) {
     Shim* s = calling;

@@ -8,7 +8,7 @@ from operator import itemgetter
 
 from pythonfmu import Fmi2Slave  # noqa: F401  (pythonfmu looks for it)
 
-from rover_planar.fmi_support import DiscardStep, LunarSlave
+from rover_planar.fmi_support import DiscardStep, LunarSlave, NativeStep
 from rover_planar.linkage import Linkage
 from rover_planar.multibody import BlowUp, Drive, MassModel, PlanarRover, SpeedControl
 
@@ -168,6 +168,26 @@ class RoverPlanar(LunarSlave):
     def setup(self):
         self.build()
         self._publish(0.0, 0.0, (0.0, 0.0, 0.0))
+
+    def native_step(self):
+        """The compiled step (PlanarRover.compiled_step): the outputs of _publish, in its
+        order; the rover's state goes back and forth with PlanarRover.pull_compiled and
+        push_compiled."""
+        compiled = self.rover.compiled_step(MAX_COMMUNICATION_STEP)
+        if compiled is None:
+            return None
+        function, context = compiled
+        inputs = ("speed_command",) + tuple(f"wheel[{i}].{key}" for i in WHEEL_IDS
+                                            for key, *_ in LOAD_INPUTS)
+        written = [(len(inputs) + k, name) for k, name in enumerate(self._published)]
+        rover = self.rover
+        return NativeStep(function, context, inputs, len(self._published), written,
+                          pull=lambda: rover.pull_compiled(context),
+                          push=lambda: rover.push_compiled(context))
+
+    def native_ready(self):
+        """Not after a blow-up: every step is then an error, from Python."""
+        return self._blow_up is None
 
     def get_state(self):
         return {"rover": self.rover.get_state(), "blow_up": self._blow_up}

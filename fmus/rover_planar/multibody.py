@@ -48,6 +48,7 @@ any body speed above SPEED_LIMIT, any spin rate above SPEED_LIMIT / wheel radius
 chassis vertical acceleration (internal-step value) above ACCEL_LIMIT, a joint gap above
 JOINT_GAP_LIMIT, or a non-finite state raise :class:`BlowUp`.
 """
+import ctypes
 import math
 from dataclasses import dataclass
 from operator import itemgetter
@@ -518,6 +519,55 @@ class PlanarRover:
         if largest == 0.0:
             return math.inf
         return max(MIN_INTERNAL_STEP, self.masses.wheel_mass / largest)
+
+    # -- the FMU's compiled step -----------------------------------------------------
+    def compiled_step(self, h_max):
+        """(``rover_step`` of the compiled library, its RoverStep) where the compiled loop
+        runs, else None: :meth:`advance` and RoverPlanar's outputs in C (rover_substeps.c,
+        rover_step), the FMU's compiled step (RoverPlanar.native_step); it declines a
+        step longer than ``h_max`` [s] and a blow-up. The context holds the rover's state
+        as it is now; :meth:`pull_compiled` and :meth:`push_compiled` keep the two equal.
+        None also where Chipmunk's joints are not laid out as :meth:`get_state` expects
+        (the compiled step puts them back after a blow-up)."""
+        if self._native is None:
+            return None
+        function = load_compiled(rover_native.LIBRARY, "rover_step", ctypes.c_int)
+        try:
+            self.get_state()  # checks the layout of the impulses
+        except ValueError:
+            return None
+        if function is None:
+            return None
+
+        def doubles(handle, offset):
+            return ffi.cast("double *", ffi.cast("char *", handle) + offset)
+        impulses = ([doubles(j._constraint, PIVOT_JACC_OFFSET) for j in self.pins]
+                    + [doubles(self.gear._constraint, GEAR_JACC_OFFSET),
+                       doubles(self._space_ptr, SPACE_DT_OFFSET)])
+        loop = self.speed_loop
+        constants = {"h_max": h_max, "dt_max": self.dt_max, "min_step": MIN_INTERNAL_STEP,
+                     "wheel_mass": self.masses.wheel_mass, "radius": self.radius,
+                     "speed_limit": SPEED_LIMIT, "accel_limit": ACCEL_LIMIT,
+                     "gap_limit": JOINT_GAP_LIMIT, "speed_loop": loop is not None}
+        if loop is not None:
+            constants.update(loop_kp=loop.kp, loop_ki=loop.ki, loop_slip_max=loop.slip_max)
+        context = self._native.step_context(impulses, constants)
+        self.push_compiled(context)
+        return function, context
+
+    def pull_compiled(self, context):
+        """Take the state the compiled steps left in ``context`` (a RoverStep)."""
+        self._state = tuple(context.state)
+        for controller, integral in zip(self.controllers, context.integral):
+            controller.integral = integral
+        if self.speed_loop is not None:
+            self.speed_loop.integral = context.loop_integral
+
+    def push_compiled(self, context):
+        """Give ``context`` (a RoverStep) this rover's state."""
+        context.state[:] = self._state
+        context.integral[:] = [c.integral for c in self.controllers]
+        context.loop_integral = 0.0 if self.speed_loop is None else self.speed_loop.integral
 
     # -- state ---------------------------------------------------------------------
     def get_state(self):

@@ -35,6 +35,28 @@ class Core(ctypes.Structure):
                    ("joint_anchor", (ctypes.c_double * 4) * 5)])
 
 
+class RoverStep(ctypes.Structure):
+    """Mirror of the C struct ``RoverStep`` in rover_substeps.c: the context of the FMU's
+    compiled step (``rover_step``), with the rover's state between steps."""
+    _fields_ = ([("core", ctypes.POINTER(Core))]
+                + [(name, ctypes.c_void_p)
+                   for name in ("set_angle", "set_position", "set_velocity", "set_spin")]
+                + [("pin_impulse", ctypes.c_void_p * 5), ("gear_impulse", ctypes.c_void_p),
+                   ("space_dt", ctypes.c_void_p)]
+                + [(name, ctypes.c_double)
+                   for name in ("h_max", "dt_max", "min_step", "wheel_mass", "radius",
+                                "speed_limit", "accel_limit", "gap_limit")]
+                + [("speed_loop", ctypes.c_long)]
+                + [(name, ctypes.c_double)
+                   for name in ("loop_kp", "loop_ki", "loop_slip_max", "loop_integral")]
+                + [("integral", ctypes.c_double * 3), ("state", ctypes.c_double * 36)])
+
+
+#: Chipmunk functions the compiled step calls to put the bodies back (RoverStep's setters).
+RESTORE_FUNCTIONS = ("cpBodySetAngle", "cpBodySetPosition", "cpBodySetVelocity",
+                     "cpBodySetAngularVelocity")
+
+
 def _address(cdata):
     return int(ffi.cast("uintptr_t", cdata))
 
@@ -83,6 +105,25 @@ class NativeSubsteps:
         self._pack_integral = struct.Struct("3d").pack_into
         self._unpack_integral = struct.Struct("3d").unpack_from
         self._unpack_out = struct.Struct(f"{OUT_SIZE}d").unpack_from
+
+    def step_context(self, impulses, constants):
+        """A RoverStep on this loop's Core (kept alive by it).
+
+        Parameters
+        ----------
+        impulses : sequence of 7 cffi cdata
+            ``double*`` of the five pin joints' accumulated impulses, the gear joint's and
+            the space's last step (PlanarRover.compiled_step).
+        constants : dict
+            {field: value} of RoverStep's constants (h_max ... loop_slip_max).
+        """
+        context = RoverStep(ctypes.pointer(self._core),
+                            *(_address(ffi.addressof(lib, name)) for name in RESTORE_FUNCTIONS))
+        context.pin_impulse[:] = [_address(p) for p in impulses[:5]]
+        context.gear_impulse, context.space_dt = (_address(p) for p in impulses[5:])
+        for name, value in constants.items():
+            setattr(context, name, value)
+        return context
 
     def run(self, loads, integrals, omega_ref, dt, n):
         """Run n internal steps.

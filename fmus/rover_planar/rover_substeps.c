@@ -165,3 +165,181 @@ void rover_substeps(const Core* c, const double* loads, double* integral, double
     }
     bound_figures(c, out + 6, out + 42);
 }
+
+/*
+ * RoverPlanar's compiled step (fmus/common/status_shim.c, "Compiled step"): one
+ * communication step of RoverPlanar.step, operation for operation as
+ * rover_planar.multibody.PlanarRover.advance does it (stable_step, substep_count, the
+ * vehicle speed loop VehicleSpeedPI.rim_speed, the internal steps above, the summary),
+ * then RoverPlanar._publish's outputs. The rover's state between steps (the motors' and
+ * the speed loop's integrals, the bodies' state after the last step) lives in RoverStep,
+ * which the Python model reads before it next runs and writes after each step it runs
+ * itself (PlanarRover.pull_compiled, push_compiled).
+ *
+ * Declined (1, nothing changed), for the Python step to do it and report: a step longer
+ * than h_max, and a step whose state leaves the bounds of PlanarRover._check_bounds (the
+ * same tests; a blow-up): the Chipmunk state is then put back as it was before the step
+ * (bodies as PlanarRover.set_state sets them, the joints' accumulated impulses and the
+ * space's last step), so that the Python step starts from the same state and finds the
+ * same blow-up, with its message.
+ */
+typedef struct {
+    const Core* core;
+    void (*set_angle)(cpBody*, double);
+    void (*set_position)(cpBody*, Vect);
+    void (*set_velocity)(cpBody*, Vect);
+    void (*set_spin)(cpBody*, double);
+    double* pin_impulse[5]; /* cpPivotJoint.jAcc (2 doubles each) */
+    double* gear_impulse;   /* cpGearJoint.jAcc */
+    double* space_dt;       /* cpSpace.curr_dt */
+    double h_max, dt_max, min_step, wheel_mass, radius;
+    double speed_limit, accel_limit, gap_limit;
+    long speed_loop;        /* 1: the vehicle speed loop runs (speed_control.mode 1) */
+    double loop_kp, loop_ki, loop_slip_max;
+    double loop_integral;   /* the state: the speed loop's integral, */
+    double integral[3];     /* the motors' integrals, */
+    double state[36];       /* the bodies' (x, z, vx, vz, angle, spin) after the last step */
+} RoverStep;
+
+enum { ROVER_OUTPUTS = 32 };
+
+/* rover_planar.multibody.PlanarRover.stable_step */
+static double stable_step(const RoverStep* r, const double* loads) {
+    double largest = 0.0;
+    for (int i = 0; i < 3; ++i) {
+        const double* L = loads + STATION_SIZE * i;
+        double cz = L[4], fx_vx = L[6], fx_vz = L[7], fz_vx = L[9];
+        double norm = sqrt(fx_vx * fx_vx + fx_vz * fx_vz + fz_vx * fz_vx + cz * cz);
+        if (norm > largest) largest = norm;
+    }
+    if (largest == 0.0) return INFINITY;
+    double step = r->wheel_mass / largest;
+    return step > r->min_step ? step : r->min_step;
+}
+
+/* rover_planar.multibody.substep_count (Python's round: half to even, as nearbyint) */
+static long substep_count(double h, double dt_max) {
+    double ratio = h / dt_max;
+    double nearest = nearbyint(ratio);
+    if (nearest >= 1.0 && fabs(ratio - nearest) <= 1e-9 * nearest) return (long)nearest;
+    double up = ceil(ratio);
+    return up < 1.0 ? 1 : (long)up;
+}
+
+/* rover_planar.drive.VehicleSpeedPI.rim_speed; updates *integral_state */
+static double rim_speed(const RoverStep* r, double* integral_state, double v_cmd, double v,
+                        double dt) {
+    double error = v_cmd - v;
+    double reach = v_cmd / (1.0 - r->loop_slip_max);
+    double low = reach >= 0.0 ? 0.0 : reach, high = reach >= 0.0 ? reach : 0.0;
+    double integral = *integral_state + r->loop_ki * error * dt;
+    double u = v_cmd + r->loop_kp * error + integral;
+    if (u > high) {
+        if (error > 0.0) integral = *integral_state;
+        u = high;
+    } else if (u < low) {
+        if (error < 0.0) integral = *integral_state;
+        u = low;
+    }
+    *integral_state = integral;
+    return u;
+}
+
+/* What a step changes in Chipmunk: the bodies, the joints' impulses, the space's step. */
+typedef struct {
+    double body[6][6]; /* x, z, vx, vz, angle, spin */
+    double pin[5][2], gear, dt;
+} Snapshot;
+
+static void take(const RoverStep* r, Snapshot* s) {
+    const Core* c = r->core;
+    for (int k = 0; k < 6; ++k) {
+        Vect p = c->get_position(c->body[k]), v = c->get_velocity(c->body[k]);
+        double* b = s->body[k];
+        b[0] = p.x; b[1] = p.y; b[2] = v.x; b[3] = v.y;
+        b[4] = c->get_angle(c->body[k]);
+        b[5] = c->get_spin(c->body[k]);
+    }
+    for (int j = 0; j < 5; ++j) {
+        s->pin[j][0] = r->pin_impulse[j][0];
+        s->pin[j][1] = r->pin_impulse[j][1];
+    }
+    s->gear = *r->gear_impulse;
+    s->dt = *r->space_dt;
+}
+
+/* Back to the snapshot, in the order of PlanarRover.set_state. */
+static void put_back(const RoverStep* r, const Snapshot* s) {
+    const Core* c = r->core;
+    for (int k = 0; k < 6; ++k) {
+        const double* b = s->body[k];
+        Vect p = {b[0], b[1]}, v = {b[2], b[3]};
+        r->set_angle(c->body[k], b[4]);
+        r->set_position(c->body[k], p);
+        r->set_velocity(c->body[k], v);
+        r->set_spin(c->body[k], b[5]);
+    }
+    for (int j = 0; j < 5; ++j) {
+        r->pin_impulse[j][0] = s->pin[j][0];
+        r->pin_impulse[j][1] = s->pin[j][1];
+    }
+    *r->gear_impulse = s->gear;
+    *r->space_dt = s->dt;
+}
+
+/* rover_planar.multibody.PlanarRover._check_bounds' tests: 1 when they all pass (the
+ * state's sum as Python's sum of floats, in order) */
+static int within_bounds(const RoverStep* r, const double* sub, double az_mean) {
+    double total = 0.0;
+    for (int k = 0; k < 36; ++k) total += sub[6 + k];
+    double spin_limit = r->speed_limit / r->radius;
+    return isfinite(total) && sub[42] <= r->speed_limit && sub[43] <= spin_limit &&
+           fabs(sub[2]) <= r->accel_limit && isfinite(az_mean) && sub[44] <= r->gap_limit;
+}
+
+/*
+ * in: speed_command, then the 3 x 19 load values (the FMU's inputs in their order);
+ * out: the 32 outputs in the order of RoverPlanar._published (per wheel query x, x, z,
+ * vx, vz, omega, angle, motor torque; then chassis x, z, vx, pitch, az, az_peak, rocker
+ * and bogie angles).
+ */
+int rover_step(RoverStep* r, const double* in, double* out, double h) {
+    if (h > r->h_max) return 1;
+    const double* loads = in + 1;
+    double stable = stable_step(r, loads);
+    double dt_max = stable < r->dt_max ? stable : r->dt_max; /* Python's min(dt_max, stable) */
+    if (!isfinite(h / dt_max)) return 1;
+    long n = substep_count(h, dt_max);
+    double dt = h / (double)n;
+    double loop_integral = r->loop_integral;
+    double omega_ref = r->speed_loop
+        ? rim_speed(r, &loop_integral, in[0], r->state[2], h) / r->radius
+        : in[0] / r->radius;
+    Snapshot before;
+    take(r, &before);
+    double integral[3] = {r->integral[0], r->integral[1], r->integral[2]};
+    double sub[45];
+    rover_substeps(r->core, loads, integral, omega_ref, dt, n, sub);
+    double az_mean = (sub[1] - sub[0]) / h;
+    if (!within_bounds(r, sub, az_mean)) {
+        put_back(r, &before);
+        return 1;
+    }
+    const double* s = sub + 6;
+    for (int k = 0; k < 36; ++k) r->state[k] = s[k];
+    for (int i = 0; i < 3; ++i) r->integral[i] = integral[i];
+    r->loop_integral = loop_integral;
+    for (int i = 0; i < 3; ++i) {
+        const double* w = s + 6 * (3 + i);
+        double* o = out + 8 * i;
+        o[0] = w[0]; o[1] = w[0]; o[2] = w[1]; o[3] = w[2]; o[4] = w[3];
+        o[5] = -w[5]; o[6] = -w[4];
+        o[7] = sub[3 + i] / (double)n;
+    }
+    double* chassis = out + 24;
+    chassis[0] = s[0]; chassis[1] = s[1]; chassis[2] = s[2]; chassis[3] = s[4];
+    chassis[4] = az_mean; chassis[5] = sub[2];
+    chassis[6] = s[10] - s[4];
+    chassis[7] = s[16] - s[10];
+    return 0;
+}

@@ -89,8 +89,9 @@ typedef struct {
     const int *quiet;
 } RimStep;
 
-int rim_step(const RimStep *s, const double *x, double *out)
+int rim_step(const RimStep *s, const double *x, double *out, double h)
 {
+    (void)h; /* the planes depend on the query abscissae only */
     for (long q = 0; q < s->count; q++)
         if ((x[q] < 0.0 && !s->quiet[2 * q]) || (x[q] > s->profile->x_end && !s->quiet[2 * q + 1]))
             return 1;

@@ -305,7 +305,8 @@ int wheel_soil_evaluate(const Core* p, const double* state, double* out) {
  * wheel_soil_evaluate. Declines (returns 1, for the Python step to report) a slope outside
  * (-pi/2, pi/2), as WheelSoil._update rejects it, and a sinkage that reaches the radius.
  */
-int wheel_soil_step(const Core* p, const double* in, double* out) {
+int wheel_soil_step(const Core* p, const double* in, double* out, double h) {
+    (void)h; /* the forces depend on the state at the communication point only */
     const double half_pi = 0.5 * 3.141592653589793; /* Python's 0.5 * math.pi */
     if (!(fabs(in[6]) < half_pi)) return 1;
     return wheel_soil_evaluate(p, in, out);
