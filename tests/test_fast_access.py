@@ -127,16 +127,20 @@ def test_a_set_input_reaches_the_outputs_that_depend_on_it_without_a_step(monkey
         slow.close()
 
 
-def test_a_fixed_parameter_set_in_stepping_mode_is_still_an_error_from_the_model(
-        monkeypatch):
-    inst = started("TerrainProfile", "errors", True, monkeypatch)
+@pytest.mark.parametrize("fmu, names, message", [
+    ("TerrainProfile", ["x[1]", "length"], "fixed parameter 'length' cannot be set"),
+    # FMI 2.0: outputs are calculated (no initial="exact"): an error, also with an input
+    ("WheelSoil", ["wheel.vx", "force.z"], "output 'force.z' cannot be set")])
+def test_a_set_of_a_fixed_parameter_or_an_output_in_stepping_mode_is_an_error_from_the_model(
+        fmu, names, message, monkeypatch):
+    inst = started(fmu, "errors", True, monkeypatch)
     try:
         inst.step(0.0, H)
-        before = inst.get(["length", "x[1]"])
+        before = inst.get(names)
         with pytest.raises(FmuCallError) as caught:
-            inst.set_real(inst.refs(["x[1]", "length"]), [3.3, 1.5])
-        assert "fixed parameter 'length' cannot be set" in " ".join(caught.value.messages)
-        assert inst.get(["length", "x[1]"]) == before  # nothing was set
+            inst.set_real(inst.refs(names), [0.3, 1.5])
+        assert message in " ".join(caught.value.messages)
+        assert inst.get(names) == before  # nothing was set
     finally:
         inst.close()
 
@@ -302,7 +306,7 @@ def test_the_compiled_step_stands_for_the_python_step_with_the_same_numbers(
         slow.close()
 
 
-def step_outcomes(inst, inputs_per_step):
+def step_outcomes(inst, inputs_per_step, h=H):
     """[(status, messages logged, outputs)] of doStep after setting each {name: value} in
     turn (status 0: fmi2OK or fmi2Warning)."""
     names = outputs(inst)
@@ -311,12 +315,32 @@ def step_outcomes(inst, inputs_per_step):
         inst.set(inputs)
         first = len(inst.messages)
         try:
-            inst.step(k * H, H)
+            inst.step(k * h, h)
             status = 0
         except FmuCallError as exc:
             status = exc.status
         record.append((status, inst.messages[first:], inst.get(names)))
     return record
+
+
+def both_ways(fmu, inputs_per_step, monkeypatch, parameters=None, h=H):
+    """step_outcomes of an instance with the fast access on and of one with it off, and
+    how many of the steps the first ran in Python: (on, off, Python steps)."""
+    records, python_steps = [], None
+    for fast in (True, False):
+        monkeypatch.setenv("LUNAR_FMU_FAST_ACCESS", "1" if fast else "0")
+        name = f"both-{fmu}-{fast}"
+        inst = FmuInstance(ensure_fmu(fmu), name)
+        try:
+            inst.enter_initialization(CASES[fmu][0] if parameters is None else parameters)
+            inst.set(inputs_per_step[0])
+            inst.exit_initialization()
+            steps = counted_steps(python_model(name))
+            records.append(step_outcomes(inst, inputs_per_step, h))
+            python_steps = steps["step"] if fast else python_steps
+        finally:
+            inst.close()
+    return records[0], records[1], python_steps
 
 
 def test_steps_the_compiled_step_declines_are_reported_by_python_as_before(monkeypatch):
@@ -327,22 +351,11 @@ def test_steps_the_compiled_step_declines_are_reported_by_python_as_before(monke
     good = CASES["WheelSoil"][1]
     sequence = [good, {**good, "wheel.z": -0.5}, good, good, {**good, "ground.slope": 2.0},
                 good, {"wheel.vx": float("nan")}]
-    records = []
-    for fast in (True, False):
-        name = f"declined-{fast}"
-        inst = started("WheelSoil", name, fast, monkeypatch)
-        try:
-            steps = counted_steps(python_model(name))
-            records.append(step_outcomes(inst, sequence))
-            if fast:
-                # the first step, the discarded one and the one after it (the first after
-                # a discard is compiled: the model is ready again), the slope error; then
-                # the error state keeps every step in Python
-                assert steps["step"] == 3
-        finally:
-            inst.close()
-    fast_record, python_record = records
+    fast_record, python_record, python_steps = both_ways("WheelSoil", sequence, monkeypatch)
     assert fast_record == python_record
+    # the first step, the discarded one, the slope error (the first step after a discard is
+    # compiled: the model is ready again); then the error state keeps every step in Python
+    assert python_steps == 3
     statuses = [status for status, _, _ in fast_record]
     assert statuses == [0, 2, 0, 0, 3, 3, 3]
     assert "reaches the wheel radius" in " ".join(fast_record[1][1])
@@ -354,19 +367,11 @@ def test_a_query_outside_the_profile_is_reported_once_by_python_then_compiled(mo
     inside = CASES["TerrainProfile"][1]
     before = {**inside, "x[2]": -0.4}
     sequence = [inside, before, {**before, "x[2]": -0.5}, inside, before]
-    records = []
-    for fast in (True, False):
-        name = f"outside-{fast}"
-        inst = started("TerrainProfile", name, fast, monkeypatch)
-        try:
-            steps = counted_steps(python_model(name))
-            records.append(step_outcomes(inst, sequence))
-            if fast:
-                assert steps["step"] == 1  # the step that reported it
-        finally:
-            inst.close()
-    assert records[0] == records[1]
-    warned = [messages for _, messages, _ in records[0]]
+    fast_record, python_record, python_steps = both_ways("TerrainProfile", sequence,
+                                                         monkeypatch)
+    assert fast_record == python_record
+    assert python_steps == 1  # the step that reported it
+    warned = [messages for _, messages, _ in fast_record]
     assert [len(m) for m in warned] == [0, 1, 0, 0, 0]
     assert "x[2] = -0.4 m is outside the profile" in warned[1][0]
 
@@ -385,21 +390,6 @@ def test_a_state_saved_after_compiled_steps_holds_their_outputs(fmu, monkeypatch
         inst.close()
 
 
-def test_an_output_cannot_be_set(monkeypatch):
-    """FMI 2.0: outputs are calculated (no initial="exact"), fmi2SetReal of one is an
-    error and sets nothing, also together with an input."""
-    inst = started("WheelSoil", "set-output", True, monkeypatch)
-    try:
-        inst.step(0.0, H)
-        before = inst.get(["force.z", "wheel.vx"])
-        with pytest.raises(FmuCallError) as caught:
-            inst.set_real(inst.refs(["wheel.vx", "force.z"]), [0.3, 1.0])
-        assert "output 'force.z' cannot be set" in " ".join(caught.value.messages)
-        assert inst.get(["force.z", "wheel.vx"]) == before
-    finally:
-        inst.close()
-
-
 @pytest.mark.parametrize("parameters, h", [
     ({"speed_control.mode": 0}, H),  # the wheels' speed only, no vehicle speed loop
     ({}, 0.013),  # a step that is no multiple of step.internal
@@ -407,22 +397,8 @@ def test_an_output_cannot_be_set(monkeypatch):
 def test_the_rover_compiled_step_in_its_modes_gives_the_python_numbers(
         parameters, h, monkeypatch):
     inputs = {**CASES["RoverPlanar"][1], **{f"wheel[{i}].cz": 2e3 for i in (1, 2, 3)}}
-    records = []
-    for fast in (True, False):
-        monkeypatch.setenv("LUNAR_FMU_FAST_ACCESS", "1" if fast else "0")
-        name = f"rover-modes-{fast}"
-        inst = FmuInstance(ensure_fmu("RoverPlanar"), name)
-        try:
-            inst.enter_initialization(parameters)
-            inst.exit_initialization()
-            steps = counted_steps(python_model(name))
-            record = []
-            for k in range(20):
-                inst.set(moved(inputs, k))
-                inst.step(k * h, h)
-                record.append(inst.get(outputs(inst)))
-            records.append(record)
-            assert steps["step"] == (0 if fast else 20)
-        finally:
-            inst.close()
-    assert records[0] == records[1]
+    sequence = [moved(inputs, k) for k in range(20)]
+    fast_record, python_record, python_steps = both_ways("RoverPlanar", sequence,
+                                                         monkeypatch, parameters, h)
+    assert fast_record == python_record
+    assert python_steps == 0
