@@ -2,8 +2,9 @@
 
 - FMI, fast: cosim.master's FMI handle (the built FMUs, loaded with fmpy), with the
   status shim's fast Real access (docs/interoperability.md): fmi2GetReal and fmi2SetReal
-  of inputs answered in C from the mirror of the Real variables, fmi2DoStep calling the
-  model's do_step without pythonfmu's bridge;
+  of inputs answered in C from the mirror of the Real variables, fmi2DoStep running the
+  model's compiled step on the mirror (TerrainProfile's and WheelSoil's here; the first
+  of the batch runs the model's do_step);
 - FMI, Python: the same with LUNAR_FMU_FAST_ACCESS=0, every call through pythonfmu's C++
   bridge (building Python lists, calling the model, checking its log buffer) into our
   Python;
