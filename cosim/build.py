@@ -24,6 +24,10 @@ Each folder ``fmus/<package>/`` holding an FMU script ``<ClassName>.py`` becomes
    next to the module that loads them; elsewhere that module falls back to its Python
    twin (see rover_planar/rover_native.py). For in-process use they are compiled in
    place in the source tree (``build_in_place``, git-ignored).
+6. The master's own C source, ``cosim/csv_rows.c`` (the row formatter of
+   ``cosim.results.write_csv``), is compiled in place too (``build_master``, by
+   ``ensure_all`` and ``python -m cosim.build``); where it is missing the CSV is written
+   by numpy.savetxt, with the same bytes.
 
 An FMU is rebuilt only when the SHA-256 of its sources (package files, fmus/common,
 this file, pythonfmu's version, the building interpreter, whether a win64 cross compiler
@@ -49,6 +53,8 @@ from lxml import etree
 ROOT = Path(__file__).resolve().parent.parent
 FMU_SOURCES = ROOT / "fmus"
 COMMON = FMU_SOURCES / "common"
+#: The master's C sources (cosim/*.c), compiled in place (build_master).
+MASTER_SOURCES = ROOT / "cosim"
 BUILD_DIR = ROOT / "build" / "fmus"
 
 #: Third-party modules an FMU may import at run time, with their lower bounds.
@@ -175,17 +181,22 @@ def _fmi_headers():
     return Path(fmpy.__file__).parent / "c-code"
 
 
+def _python_headers():
+    """The compiler flag for the building interpreter's Python.h."""
+    import sysconfig
+
+    return f"-I{sysconfig.get_paths()['include']}"
+
+
 def _shim_library(workdir):
     """Compile the linux64 shim (status shim and Python embedding, fmus/common/*.c)
     into ``workdir`` and return its path.
 
     Python.h is that of the building interpreter: python_embed.c fills in a PyConfig,
     whose layout is the FMU's Python version's (embedded_python.txt records it)."""
-    import sysconfig
-
     sources = [COMMON / "status_shim.c", COMMON / "python_embed.c"]
     return _compile(sources, Path(workdir) / "shim.so", f"-I{_fmi_headers()}",
-                    f"-I{sysconfig.get_paths()['include']}", "-ldl", "-lpthread")
+                    _python_headers(), "-ldl", "-lpthread")
 
 
 def win64_compiler():
@@ -220,16 +231,16 @@ def native_sources(package_dir):
     return sorted(Path(package_dir).glob("*.c"))
 
 
-def build_in_place(package_dir):
-    """Compile a package's C sources next to them in the source tree, where a library is
-    missing or older than its source (for in-process use: cosim.master.DirectBackend,
-    the tests). Returns the libraries' paths."""
+def build_in_place(package_dir, *flags):
+    """Compile a package's C sources next to them in the source tree (with the compiler
+    flags ``flags``), where a library is missing or older than its source (for in-process
+    use: cosim.master.DirectBackend, the tests). Returns the libraries' paths."""
     built = []
     for source in native_sources(package_dir):
         library = source.with_suffix(LIBRARY_SUFFIX)
         if not library.exists() or library.stat().st_mtime < source.stat().st_mtime:
             temporary = library.with_name(f".{library.name}.{os.getpid()}.tmp")
-            os.replace(_compile(source, temporary), library)
+            os.replace(_compile(source, temporary, *flags), library)
         built.append(library)
     return built
 
@@ -401,8 +412,17 @@ def ensure_fmu(name, force=False):
     return dest
 
 
+def build_master():
+    """Compile the master's C sources in place (MASTER_SOURCES: csv_rows.c, called
+    through the Python C API, so against the building interpreter's Python.h) where
+    they changed; returns the libraries' paths."""
+    return build_in_place(MASTER_SOURCES, _python_headers())
+
+
 def ensure_all(force=False):
-    """Build (where needed) every FMU; returns {name: path}."""
+    """Build (where needed) every FMU and the master's library (build_master); returns
+    {FMU name: path}."""
+    build_master()
     return {name: ensure_fmu(name, force) for name in fmu_scripts()}
 
 
@@ -415,6 +435,8 @@ def main(argv=None):
     try:
         for name in names:
             print(ensure_fmu(name, args.force))
+        for library in build_master():
+            print(library)
     except (ValueError, RuntimeError, subprocess.CalledProcessError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

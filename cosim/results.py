@@ -13,6 +13,7 @@ A run's folder is written whole or not at all (``cosim.staging.staged``): its fi
 temporary folder beside it, which then replaces it, so a folder never mixes the files
 of two runs and a run that could not be written leaves the previous one as it was.
 """
+import ctypes
 import json
 import pickle
 import subprocess
@@ -216,11 +217,65 @@ def csv_header(columns):
     return ",".join(f'"{c} [{units[c]}]"' for c in columns)
 
 
+#: The compiled row formatter of write_table (cosim/csv_rows.c), built in place by
+#: cosim.build.build_master.
+CSV_LIBRARY = Path(__file__).with_name("csv_rows.so")
+#: Rows formatted per call of the compiled formatter (a buffer of 1.8 MB at 99 columns).
+CSV_CHUNK = 1024
+#: Buffer bytes per value: the longest '%.10g' text of a double, "-1.234567891e-308"
+#: (17 characters), and its separator.
+CSV_VALUE_BYTES = 18
+
+
+def csv_formatter():
+    """``csv_rows`` of CSV_LIBRARY, loaded through ctypes.PyDLL (it calls the Python C
+    API, so it runs holding the GIL, and an exception it sets is raised), or None where
+    the library cannot be loaded (not built, another platform)."""
+    try:
+        function = ctypes.PyDLL(str(CSV_LIBRARY)).csv_rows
+    except (OSError, AttributeError):
+        return None
+    function.restype = ctypes.c_ssize_t
+    function.argtypes = (ctypes.c_void_p, ctypes.c_ssize_t, ctypes.c_ssize_t, ctypes.c_char_p)
+    return function
+
+
+def write_table_numpy(path, header, data):
+    """The CSV of write_table by numpy.savetxt: ``header``, then the rows of ``data``
+    with each value as Python's ``'%.10g' % value``, joined by commas."""
+    np.savetxt(path, data, delimiter=",", header=header, comments="", fmt="%.10g")
+
+
+def write_table(path, header, data):
+    """The CSV of write_table_numpy, byte for byte, about five times faster.
+
+    The compiled ``csv_rows`` (csv_formatter) formats CSV_CHUNK rows of the float64
+    array ``data`` (2-D) per call. numpy.savetxt formats each row with Python's ``%``,
+    which formats a float by CPython's ``PyOS_double_to_string(value, 'g', 10, 0,
+    NULL)`` (David Gay's correctly rounded dtoa); csv_rows computes the same correctly
+    rounded digits (ties to even) with exact 128-bit integers and lays them out the same
+    way, and passes the values outside that path's range (zeros, nan, inf, below 1e-18,
+    from 1e37) to PyOS_double_to_string itself. The file is opened as numpy opens it
+    (text, the locale's encoding). Without the library: write_table_numpy."""
+    formatter = csv_formatter()
+    if formatter is None:
+        write_table_numpy(path, header, data)
+        return
+    data = np.ascontiguousarray(data, dtype=np.float64)
+    rows, cols = data.shape
+    buffer = ctypes.create_string_buffer(min(rows, CSV_CHUNK) * (cols * CSV_VALUE_BYTES + 1))
+    with open(path, "w") as out:
+        out.write(header + "\n")
+        for start in range(0, rows, CSV_CHUNK):
+            chunk = data[start:start + CSV_CHUNK]
+            size = formatter(chunk.ctypes.data, len(chunk), cols, buffer)
+            out.write(str(memoryview(buffer)[:size], "ascii"))
+
+
 def write_csv(result, path):
     """Time series in the FMI cross-check CSV style: time first, quoted names (with
-    their units, csv_header)."""
-    header = csv_header(result.columns)
-    np.savetxt(path, result.data, delimiter=",", header=header, comments="", fmt="%.10g")
+    their units, csv_header), values as '%.10g' (write_table)."""
+    write_table(path, csv_header(result.columns), result.data)
 
 
 def write_summary(figures, path):

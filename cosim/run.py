@@ -223,14 +223,17 @@ def check_record_size(case):
 
 def prepare(backend):
     """Build what the run needs before it starts (the FMUs, or the compiled parts of the
-    in-process models); RuntimeError naming the problem (an environment error)."""
+    in-process models, and the CSV writer's library); RuntimeError naming the problem
+    (an environment error)."""
     from cosim import build
     try:
         if backend == "fmi":
-            build.ensure_all()
-        elif backend == "direct":
-            for script in build.fmu_scripts().values():
-                build.build_in_place(script.parent)
+            build.ensure_all()  # the master's library with the FMUs
+        else:
+            build.build_master()
+            if backend == "direct":
+                for script in build.fmu_scripts().values():
+                    build.build_in_place(script.parent)
     except subprocess.CalledProcessError as exc:
         raise RuntimeError(f"building the FMUs failed: {shlex.join(exc.cmd)} exited with "
                            f"status {exc.returncode}") from None
