@@ -10,7 +10,7 @@
    Most values take an exact integer path (format_exact): |x| * 10^s as a quotient of
    128-bit integers, rounded to the nearest integer, ties to even, which is the correctly
    rounded result dtoa gives, laid out as format_float_short lays it out. The others
-   (zeros, decimal exponents below -18 or above 36, subnormals, nan, inf) go to
+   (decimal exponents below -18 or above 36, subnormals, nan, inf) go to
    PyOS_double_to_string itself.
    So the bytes are the same as numpy's; only the per-row Python and most of dtoa's
    cost are gone (tests/test_results_csv.py compares the two).
@@ -75,14 +75,33 @@ static int scaled(uint64_t m, int e, int s, u128 *numerator, u128 *denominator, 
     return 1;
 }
 
-/* The '%.10g' text of x (finite, normal, nonzero) written at out, with its length; 0 where
-   it is not computed here (out of the exact path's range). */
+/* The five decimal digits of v < 100000 at out (in short independent steps). */
+static void five_digits(uint32_t v, char *out)
+{
+    uint32_t high = v / 10000, low = v % 10000;
+    uint32_t left = low / 100, right = low % 100;
+    out[0] = (char)('0' + high);
+    out[1] = (char)('0' + left / 10);
+    out[2] = (char)('0' + left % 10);
+    out[3] = (char)('0' + right / 10);
+    out[4] = (char)('0' + right % 10);
+}
+
+/* The '%.10g' text of x written at out, with its length; 0 where it is not computed here
+   (out of the exact path's range). */
 static int format_exact(double x, char *out)
 {
     uint64_t bits;
     memcpy(&bits, &x, sizeof bits);
     int biased = (int)((bits >> 52) & 0x7ff);
-    if (biased == 0 || biased == 0x7ff)      /* zero, subnormal, inf, nan */
+    if (x == 0.0) {                          /* "0" or "-0" */
+        int length = 0;
+        if (bits >> 63)
+            out[length++] = '-';
+        out[length++] = '0';
+        return length;
+    }
+    if (biased == 0 || biased == 0x7ff)      /* subnormal, inf, nan */
         return 0;
     uint64_t m = (bits & ((1ULL << 52) - 1)) | (1ULL << 52);
     int e = biased - 1075;                   /* |x| = m 2^e */
@@ -111,8 +130,8 @@ static int format_exact(double x, char *out)
     }
     char digits[DIGITS];
     uint64_t v = (uint64_t)q;
-    for (int i = DIGITS - 1; i >= 0; i--, v /= 10)
-        digits[i] = (char)('0' + v % 10);
+    five_digits((uint32_t)(v / 100000), digits);
+    five_digits((uint32_t)(v % 100000), digits + 5);
     int count = DIGITS;
     while (digits[count - 1] == '0')
         count--;

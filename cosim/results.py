@@ -247,16 +247,17 @@ def write_table_numpy(path, header, data):
 
 
 def write_table(path, header, data):
-    """The CSV of write_table_numpy, byte for byte, about five times faster.
+    """The CSV of write_table_numpy, byte for byte, several times faster
+    (benchmarks/bench_outputs.py).
 
     The compiled ``csv_rows`` (csv_formatter) formats CSV_CHUNK rows of the float64
     array ``data`` (2-D) per call. numpy.savetxt formats each row with Python's ``%``,
     which formats a float by CPython's ``PyOS_double_to_string(value, 'g', 10, 0,
     NULL)`` (David Gay's correctly rounded dtoa); csv_rows computes the same correctly
     rounded digits (ties to even) with exact 128-bit integers and lays them out the same
-    way, and passes the values outside that path's range (zeros, nan, inf, below 1e-18,
-    from 1e37) to PyOS_double_to_string itself. The file is opened as numpy opens it
-    (text, the locale's encoding). Without the library: write_table_numpy."""
+    way, and passes the values outside that path's range (nan, inf, subnormals, below
+    1e-18, from 1e37) to PyOS_double_to_string itself. The file is opened as numpy
+    opens it (text, the locale's encoding). Without the library: write_table_numpy."""
     formatter = csv_formatter()
     if formatter is None:
         write_table_numpy(path, header, data)

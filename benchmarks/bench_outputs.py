@@ -1,0 +1,73 @@
+"""Time of writing the default run's ``timeseries.csv``: the compiled writer
+(``cosim.results.write_table``, cosim/csv_rows.c) and numpy.savetxt (its fallback,
+``write_table_numpy``), side by side in one run, in interleaved rounds so that both see the
+same machine load; the two files are compared byte for byte.
+
+    python benchmarks/bench_outputs.py [--repeat N] [--surface S]
+
+The record is that of ``master.simulate`` through the FMUs (about 3 s, once). Medians and
+minima of N rounds (after one warm-up round) and the machine's load average are printed.
+"""
+import argparse
+import os
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from cosim import master, results  # noqa: E402
+from cosim.build import ensure_all  # noqa: E402
+
+
+def seconds(write, path, header, data):
+    """Wall time of ``write(path, header, data)`` [s]."""
+    start = time.perf_counter()
+    write(path, header, data)
+    return time.perf_counter() - start
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--repeat", type=int, default=5, help="rounds (default 5)")
+    parser.add_argument("--surface", default="rough_mare")
+    args = parser.parse_args()
+    ensure_all()
+    if results.csv_formatter() is None:
+        sys.exit(f"error: {results.CSV_LIBRARY} cannot be loaded")
+    result = master.simulate(master.Case(surface=args.surface))
+    header = results.csv_header(result.columns)
+    writers = {"compiled (write_table)": results.write_table,
+               "numpy.savetxt": results.write_table_numpy}
+    times = {name: [] for name in writers}
+    loads = []
+    with tempfile.TemporaryDirectory() as folder:
+        paths = {name: Path(folder) / f"{i}.csv" for i, name in enumerate(writers)}
+        for round_ in range(args.repeat + 1):  # round 0 warms the caches, not counted
+            measured = {name: seconds(write, paths[name], header, result.data)
+                        for name, write in writers.items()}
+            if round_:
+                for name, value in measured.items():
+                    times[name].append(value)
+                loads.append(os.getloadavg()[0])
+        same = len({path.read_bytes() for path in paths.values()}) == 1
+        size = paths["numpy.savetxt"].stat().st_size
+    rows, cols = result.data.shape
+    print(f"timeseries.csv of the default run ({args.surface}): {rows} rows x {cols} "
+          f"columns, {size / 1e6:.1f} MB, median of {args.repeat} rounds, load average "
+          f"{min(loads):.1f} to {max(loads):.1f} on {os.cpu_count()} cores")
+    for name, values in times.items():
+        median = statistics.median(values)
+        print(f"  {name:<22}: {median:.3f} s ({median / (rows * cols) * 1e9:.0f} ns/value), "
+              f"minimum {min(values):.3f} s")
+    ratio = statistics.median(n / c for c, n in zip(*times.values()))
+    print(f"  numpy / compiled      : {ratio:.1f} (median of the rounds' ratios)")
+    print(f"  files identical       : {'yes' if same else 'NO'}")
+    return 0 if same else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
