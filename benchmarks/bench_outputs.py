@@ -23,40 +23,41 @@ from cosim import master, results  # noqa: E402
 from cosim.build import ensure_all  # noqa: E402
 
 
-def seconds(write, path, header, data):
-    """Wall time of ``write(path, header, data)`` [s]."""
-    start = time.perf_counter()
-    write(path, header, data)
-    return time.perf_counter() - start
+def rounds(writers, header, data, folder, repeat):
+    """({name: wall time of each round [s]}, load averages, {name: file}): every writer
+    of ``writers`` writes ``header`` and ``data`` once a round, in turn; round 0 warms
+    the caches and is not counted."""
+    times = {name: [] for name in writers}
+    loads = []
+    paths = {name: Path(folder) / f"{i}.csv" for i, name in enumerate(writers)}
+    for round_ in range(repeat + 1):
+        for name, write in writers.items():
+            start = time.perf_counter()
+            write(paths[name], header, data)
+            if round_:
+                times[name].append(time.perf_counter() - start)
+        loads.append(os.getloadavg()[0])
+    return times, loads[1:], paths
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--repeat", type=int, default=5, help="rounds (default 5)")
-    parser.add_argument("--surface", default="rough_mare")
+    parser.add_argument("--surface", default="rough_mare", help="the run's surface")
     args = parser.parse_args()
     ensure_all()
     if results.csv_formatter() is None:
         sys.exit(f"error: {results.CSV_LIBRARY} cannot be loaded")
     result = master.simulate(master.Case(surface=args.surface))
-    header = results.csv_header(result.columns)
     writers = {"compiled (write_table)": results.write_table,
                "numpy.savetxt": results.write_table_numpy}
-    times = {name: [] for name in writers}
-    loads = []
     with tempfile.TemporaryDirectory() as folder:
-        paths = {name: Path(folder) / f"{i}.csv" for i, name in enumerate(writers)}
-        for round_ in range(args.repeat + 1):  # round 0 warms the caches, not counted
-            measured = {name: seconds(write, paths[name], header, result.data)
-                        for name, write in writers.items()}
-            if round_:
-                for name, value in measured.items():
-                    times[name].append(value)
-                loads.append(os.getloadavg()[0])
+        times, loads, paths = rounds(writers, results.csv_header(result.columns),
+                                     result.data, folder, args.repeat)
         same = len({path.read_bytes() for path in paths.values()}) == 1
         size = paths["numpy.savetxt"].stat().st_size
     rows, cols = result.data.shape
-    print(f"timeseries.csv of the default run ({args.surface}): {rows} rows x {cols} "
+    print(f"timeseries.csv of the run on {args.surface}: {rows} rows x {cols} "
           f"columns, {size / 1e6:.1f} MB, median of {args.repeat} rounds, load average "
           f"{min(loads):.1f} to {max(loads):.1f} on {os.cpu_count()} cores")
     for name, values in times.items():
