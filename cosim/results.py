@@ -14,10 +14,14 @@ temporary folder beside it, which then replaces it, so a folder never mixes the 
 of two runs and a run that could not be written leaves the previous one as it was.
 """
 import json
+import os
 import pickle
 import subprocess
 import sys
+import threading
+import traceback
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -329,56 +333,110 @@ def _save(fig, path):
     return path
 
 
-class PlotProcess:
-    """:func:`write_plots` in other Python processes, one per group of PLOT_GROUPS,
-    started before the co-simulation: importing matplotlib (about half a second) runs on
-    the machine's other core beside the co-simulation, and the groups are then drawn in
-    parallel beside the CSV that this process writes (each process draws two PNGs).
+class PlotRecord:
+    """What :func:`write_plots` reads of a run (a cosim.master.Result): the case's
+    surface, speed, seed and step, the columns by name and the start of the analysis
+    window. A class of this module, so that the processes of :class:`PlotProcess`
+    unpickle a run without importing cosim.master (fmpy and the FMU layer, 0.3 s)."""
 
-    :meth:`send` hands a run over, :meth:`wait` waits for its PNGs. A process that is
-    never sent a run ends by itself when this one ends (it reads an empty input).
+    def __init__(self, result):
+        case = result.case
+        self.case = SimpleNamespace(surface=case.surface, speed=case.speed, seed=case.seed,
+                                    step=case.step)
+        self.columns = result.columns
+        self.data = result.data
+        self.profile_start = result.profile_start
+
+    def __getitem__(self, name):
+        return self.data[:, self.columns.index(name)]
+
+
+def draw_groups(run, groups):
+    """:func:`write_plots` of ``run`` (result, figures, folder) for each names of
+    ``groups``: the first here, each other one at the same time in a forked copy of this
+    process, which has done the imports already. Ends with exit status 1 where a copy
+    failed (the copy has written its traceback to stderr)."""
+    copies = []
+    for names in groups[1:]:
+        sys.stderr.flush()
+        pid = os.fork()
+        if pid == 0:  # the copy: draws its group and ends without returning
+            status = 1
+            try:
+                write_plots(*run, names=names)
+                status = 0
+            except BaseException:
+                traceback.print_exc()
+            finally:
+                sys.stderr.flush()
+                os._exit(status)
+        copies.append(pid)
+    try:
+        write_plots(*run, names=groups[0])
+    finally:  # this one's own error, if any, written last
+        failed = [pid for pid in copies if os.waitpid(pid, 0)[1] != 0]
+    if failed:
+        sys.exit(1)
+
+
+class PlotProcess:
+    """:func:`write_plots` in another Python process, started before the co-simulation:
+    importing matplotlib runs on the machine's other core beside the co-simulation, and
+    the two groups of PLOT_GROUPS are then drawn in parallel beside the CSV that this
+    process writes. Where the platform has os.fork (FORK), one process imports
+    matplotlib and, when the run arrives, forks a copy of itself for the second group
+    (draw_groups); elsewhere one process per group, each importing matplotlib.
+
+    :meth:`send` hands a run over (a PlotRecord: the process does not import
+    cosim.master), :meth:`wait` waits for its PNGs. A process that is never sent a run
+    ends by itself when this one ends (it reads an empty input).
 
     The processes run at a lower priority (NICENESS, where the platform has os.nice):
-    their imports (about 2 s of CPU time each) then take only the time the co-simulation
-    leaves. Measured on this 2-core machine, whole default command, 4 runs each in turn:
-    median 4.6 s against 5.7 s at the same priority.
+    their imports then take only the time the co-simulation leaves.
     """
 
     #: os.nice increment of the plot processes.
     NICENESS = 15
+    #: Draw the groups in forked copies of one process (where the platform can fork).
+    FORK = hasattr(os, "fork")
 
     CHILD = ("import os, pickle, sys\n"
              "if hasattr(os, 'nice'):\n"
              "    os.nice({niceness})\n"
              "sys.path[:0] = {path!r}\n"
-             "from cosim import master, results\n"
+             "from cosim import results\n"
              "from matplotlib.figure import Figure  # the import that takes the time\n"
              "data = sys.stdin.buffer.read()\n"
              "if data:\n"
-             "    results.write_plots(*pickle.loads(data), names={names!r})\n")
+             "    results.draw_groups(pickle.loads(data), {groups!r})\n")
 
     def __init__(self):
+        shares = [PLOT_GROUPS] if self.FORK else [(names,) for names in PLOT_GROUPS]
         self._processes = [
             subprocess.Popen([sys.executable, "-c",
-                              self.CHILD.format(path=sys.path, names=names,
+                              self.CHILD.format(path=sys.path, groups=groups,
                                                 niceness=self.NICENESS)],
                              stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
                              stderr=subprocess.PIPE)
-            for names in PLOT_GROUPS]
+            for groups in shares]
+        self._senders = []
 
     def send(self, result, figures, folder):
-        """Start drawing the PNGs of ``result`` into ``folder``."""
-        data = pickle.dumps((result, figures, str(folder)))
-        for process in self._processes:
-            try:
-                process.stdin.write(data)
-                process.stdin.close()
-            except BrokenPipeError:  # the process has failed: wait() reports why
-                pass
+        """Start drawing the PNGs of ``result`` into ``folder``. Returns at once: the run
+        is written to the processes by threads (a process still importing reads it only
+        when done)."""
+        data = pickle.dumps((PlotRecord(result), figures, str(folder)))
+        self._senders = [threading.Thread(target=_write_input, args=(process.stdin, data),
+                                          daemon=True)
+                         for process in self._processes]
+        for sender in self._senders:
+            sender.start()
 
     def wait(self):
         """Wait for the PNGs; RuntimeError with the last message of a process that
         failed."""
+        for sender in self._senders:
+            sender.join()
         failures = []
         for process in self._processes:
             error = process.stderr.read().decode("utf-8", "replace").strip()
@@ -388,3 +446,12 @@ class PlotProcess:
                                 else f"exit status {process.returncode}")
         if failures:
             raise RuntimeError(f"the plots could not be drawn: {failures[0]}")
+
+
+def _write_input(stream, data):
+    """Write ``data`` to a plot process's input and close it."""
+    try:
+        stream.write(data)
+        stream.close()
+    except BrokenPipeError:  # the process has failed: PlotProcess.wait reports why
+        pass
