@@ -1,4 +1,5 @@
 """The PNGs of a run (cosim.results.write_plots and its PlotProcess) on a synthetic record."""
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -42,10 +43,28 @@ def synthetic_result():
     return master.Result(master.Case(), columns, data, 2.0, 12.0)
 
 
-def test_plot_process_draws_the_same_pngs(tmp_path):
+class LightPlotProcess(results.PlotProcess):
+    """A PlotProcess whose processes fail if they import cosim.master or fmpy."""
+    CHILD = ("import sys\n"
+             "sys.modules.update(dict.fromkeys(('cosim.master', 'fmpy'), None))\n"
+             + results.PlotProcess.CHILD)
+
+
+@pytest.fixture(params=[True, False], ids=["fork", "a process per group"])
+def plot_process(request, monkeypatch):
+    """LightPlotProcess with the groups drawn in forked copies of one process (where the
+    platform can fork) or in a process per group."""
+    if request.param and not hasattr(os, "fork"):
+        pytest.skip("the platform cannot fork")
+    monkeypatch.setattr(results.PlotProcess, "FORK", request.param)
+    return request.param
+
+
+def test_plot_process_draws_the_same_pngs_without_cosim_master(tmp_path, plot_process):
     result = synthetic_result()
     figures = results.summary(result)
-    plotter = results.PlotProcess()
+    plotter = LightPlotProcess()
+    assert len(plotter._processes) == (1 if plot_process else len(results.PLOT_GROUPS))
     (tmp_path / "child").mkdir()
     (tmp_path / "here").mkdir()
     plotter.send(result, figures, tmp_path / "child")
@@ -56,16 +75,30 @@ def test_plot_process_draws_the_same_pngs(tmp_path):
             (tmp_path / "here" / f"{name}.png").read_bytes()
 
 
-def test_plot_process_failure_is_reported_and_an_unused_one_ends(tmp_path):
+def test_plot_process_failure_is_reported_and_an_unused_one_ends(tmp_path, plot_process):
     result = synthetic_result()
-    plotter = results.PlotProcess()
+    plotter = LightPlotProcess()
     plotter.send(result, results.summary(result), tmp_path / "missing")
     with pytest.raises(RuntimeError, match="the plots could not be drawn: .*missing"):
         plotter.wait()
-    unused = results.PlotProcess()
+    unused = LightPlotProcess()
     for process in unused._processes:
         process.stdin.close()
         assert process.wait(timeout=120) == 0
+
+
+def test_a_failure_of_the_second_group_is_reported(tmp_path, plot_process):
+    """The second group fails alone (in the forked copy where the platform can fork):
+    its error is reported, the first group is drawn."""
+    result = synthetic_result()
+    (tmp_path / "spectrum.png").mkdir()
+    plotter = LightPlotProcess()
+    plotter.send(result, results.summary(result), tmp_path)
+    with pytest.raises(RuntimeError, match="the plots could not be drawn: "
+                                           "IsADirectoryError.*spectrum.png"):
+        plotter.wait()
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "acceleration.png", "forces.png", "spectrum.png"]
 
 
 def test_plots_can_be_drawn_by_name_and_an_unknown_name_is_refused(tmp_path):
