@@ -393,12 +393,12 @@ class PlotProcess:
 
     The processes run at a lower priority (NICENESS, where the platform has os.nice):
     their imports then take only the time the co-simulation leaves. Measured on this
-    2-core machine (shared, load average 3 to 4), whole default command, 6 rounds each
-    in turn against two processes that each imported cosim.master and matplotlib
-    (about 1.7 s of CPU time each): CPU time of the plot processes, imports and four
-    PNGs, median 3.2 s against 5.7 s; from the end of the co-simulation to the end of
-    the command median 3.2 s against 6.1 s; whole command median 7.9 s against 10.6 s
-    (minimum 6.8 s against 8.7 s).
+    2-core machine (shared with other work), whole default command, 6 rounds each in
+    turn against two processes that each imported cosim.master and matplotlib: CPU time
+    of the plot processes (imports and the four PNGs) median 3.2 to 3.7 s against 5.6 to
+    5.7 s; whole command at a load average of 3 to 4 median 7.9 s against 10.6 s (from
+    the end of the co-simulation 3.2 s against 6.1 s), at a load average of 2.5 to 2.9
+    median 7.4 s against 7.5 s (the imports then end before the co-simulation either way).
     """
 
     #: os.nice increment of the plot processes.
