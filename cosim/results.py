@@ -27,6 +27,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from cosim import analysis
+from cosim.plot_process import PLOT_GROUPS, PLOTS, PlotProcess  # noqa: F401 (their home)
 
 WHEELS = (1, 2, 3)
 #: What a run writes into its folder, by name (run.py --outputs, experiment specs).
@@ -294,13 +295,54 @@ PLOT_DPI = 110
 PNG_COMPRESSION = 1
 
 
-#: The PNGs of a run, in the groups that PlotProcess draws in parallel (each group about
-#: 0.6 s on this machine).
-PLOT_GROUPS = (("acceleration.png", "forces.png"), ("spectrum.png", "profile.png"))
-PLOTS = tuple(name for group in PLOT_GROUPS for name in group)
+#: Each PNG's figure: height [in], rows of axes, and the minor ticks of its x axis that a
+#: blank figure made in advance gets (the spectrum's log axis draws about 40).
+FIGURE_LAYOUT = {"acceleration.png": (4, 1, 0), "forces.png": (6, 2, 0),
+                 "spectrum.png": (4, 1, 40), "profile.png": (4, 1, 0)}
+#: Major ticks per axis of a blank figure made in advance (the default run draws 6 to 10).
+BLANK_TICKS = 10
 
 
-def write_plots(result, figures, folder, names=PLOTS):
+def blank_figure(name, ticks=0):
+    """The empty figure of the PNG ``name`` (of PLOTS) and its axes, placed with fixed
+    margins (no layout pass).
+
+    With ``ticks`` > 0, each axis also gets that many major ticks (and the x axis the minor
+    ticks of FIGURE_LAYOUT) now: matplotlib makes them when it first draws the axis, with
+    the same properties, and draws only as many as the data asks for, so a figure made in
+    advance gives the same PNG byte for byte (tests/test_results_plots.py) while about a
+    quarter of the drawing's cost has been paid before the data came (PlotProcess).
+
+    Returns
+    -------
+    (matplotlib.figure.Figure, Axes or array of Axes)
+    """
+    from matplotlib import rc_context
+    from matplotlib.figure import Figure
+
+    height, rows, minor = FIGURE_LAYOUT[name]
+    fig = Figure(figsize=(9, height), dpi=PLOT_DPI)
+    # titles at the top of the axes, where matplotlib would place them (nothing is drawn
+    # above the axes): without the search for tick labels in their way
+    with rc_context({"axes.titley": 1.0}):
+        axes = fig.subplots(rows, 1, sharex=True)
+    fig.subplots_adjust(left=0.09, right=0.98, bottom=0.6 / height,
+                        top=1.0 - 0.35 / height, hspace=0.08)
+    if ticks > 0:
+        for ax in fig.axes:
+            ax.xaxis.get_major_ticks(ticks)
+            ax.yaxis.get_major_ticks(ticks)
+            ax.xaxis.get_minor_ticks(minor)
+    return fig, axes
+
+
+def blank_figures(names, ticks=BLANK_TICKS):
+    """{name: blank_figure(name, ticks)} for the PNGs ``names``: what write_plots'
+    ``blanks`` takes."""
+    return {name: blank_figure(name, ticks) for name in names}
+
+
+def write_plots(result, figures, folder, names=PLOTS, blanks=None):
     """The PNGs ``names`` (of PLOTS; default all four) of a run; returns their paths.
 
     Drawn with matplotlib's object-oriented API on the Agg canvas (no pyplot), with fixed
@@ -308,10 +350,9 @@ def write_plots(result, figures, folder, names=PLOTS):
     and a fast PNG compression: a third of the former cost. The traces keep all their
     samples: at 12 samples per pixel column, min/max (M4) decimation saved 0.1 s and,
     its runs not aligned to the pixel columns, drew spike flanks into neighbouring
-    columns.
+    columns. ``blanks``: figures made in advance ({name: blank_figure(name, ...)}), used
+    (and taken out) for the PNGs they name; the others are made here.
     """
-    from matplotlib import rc_context
-    from matplotlib.figure import Figure
     from matplotlib.ticker import FormatStrFormatter, NullFormatter
 
     unknown = sorted(set(names) - set(PLOTS))
@@ -321,19 +362,13 @@ def write_plots(result, figures, folder, names=PLOTS):
     mask = analysis_window(result)
     t = result["time"]
     title = f"{result.case.surface}, {result.case.speed:g} m/h, seed {result.case.seed}"
+    blanks = {} if blanks is None else blanks
 
-    def figure(height, rows=1):
-        fig = Figure(figsize=(9, height), dpi=PLOT_DPI)
-        # titles at the top of the axes, where matplotlib would place them (nothing is
-        # drawn above the axes): without the search for tick labels in their way
-        with rc_context({"axes.titley": 1.0}):
-            axes = fig.subplots(rows, 1, sharex=True)
-        fig.subplots_adjust(left=0.09, right=0.98, bottom=0.6 / height,
-                            top=1.0 - 0.35 / height, hspace=0.08)
-        return fig, axes
+    def figure(name):
+        return blanks.pop(name) if name in blanks else blank_figure(name)
 
     def acceleration():
-        fig, ax = figure(4)
+        fig, ax = figure("acceleration.png")
         ax.plot(t, result["rover.chassis.az_peak"] / analysis.G0, lw=0.5, color="0.6",
                 label="peak within each step")
         ax.plot(t, result["rover.chassis.az"] / analysis.G0, lw=0.8,
@@ -347,7 +382,7 @@ def write_plots(result, figures, folder, names=PLOTS):
     def spectrum():
         f, amp = analysis.amplitude_spectrum(result["rover.chassis.az"][mask],
                                              result.case.step)
-        fig, ax = figure(4)
+        fig, ax = figure("spectrum.png")
         ax.plot(f, amp / analysis.G0, lw=0.8)
         ax.axvline(figures["dominant_frequency_hz"], color="tab:red", ls="--", lw=0.8,
                    label=f"dominant {figures['dominant_frequency_hz']:.3g} Hz")
@@ -360,7 +395,7 @@ def write_plots(result, figures, folder, names=PLOTS):
         return fig
 
     def profile():
-        fig, ax = figure(4)
+        fig, ax = figure("profile.png")
         for i in WHEELS:
             ax.plot(result[f"rover.query[{i}].x"], result[f"terrain.height[{i}]"] * 1e3,
                     lw=0.8, label=f"ground under wheel {i}")
@@ -370,7 +405,7 @@ def write_plots(result, figures, folder, names=PLOTS):
         return fig
 
     def forces():
-        fig, axes = figure(6, rows=2)
+        fig, axes = figure("forces.png")
         for i in WHEELS:
             axes[0].plot(t, result[f"wheel{i}.force.z"], lw=0.6, label=f"wheel {i}")
             axes[1].plot(t, result[f"wheel{i}.force.x"], lw=0.6, label=f"wheel {i}")
@@ -407,11 +442,12 @@ class PlotRecord:
         return self.data[:, self.columns.index(name)]
 
 
-def draw_groups(run, groups):
+def draw_groups(run, groups, blanks=None):
     """:func:`write_plots` of ``run`` (result, figures, folder) for each names of
     ``groups``: the first here, each other one at the same time in a forked copy of this
-    process, which has done the imports already. Ends with exit status 1 where a copy
-    failed (the copy has written its traceback to stderr)."""
+    process, which has done the imports already (and has a copy of ``blanks``, the
+    figures made in advance). Ends with exit status 1 where a copy failed (the copy has
+    written its traceback to stderr)."""
     copies = []
     for names in groups[1:]:
         sys.stderr.flush()
@@ -419,7 +455,7 @@ def draw_groups(run, groups):
         if pid == 0:  # the copy: draws its group and ends without returning
             status = 1
             try:
-                write_plots(*run, names=names)
+                write_plots(*run, names=names, blanks=blanks)
                 status = 0
             except BaseException:
                 traceback.print_exc()
@@ -428,94 +464,8 @@ def draw_groups(run, groups):
                 os._exit(status)
         copies.append(pid)
     try:
-        write_plots(*run, names=groups[0])
+        write_plots(*run, names=groups[0], blanks=blanks)
     finally:  # this one's own error, if any, written last
         failed = [pid for pid in copies if os.waitpid(pid, 0)[1] != 0]
     if failed:
         sys.exit(1)
-
-
-class PlotProcess:
-    """:func:`write_plots` in another Python process, started before the co-simulation:
-    importing matplotlib runs on the machine's other core beside the co-simulation, and
-    the two groups of PLOT_GROUPS are then drawn in parallel beside the CSV that this
-    process writes. Where the platform forks (FORK), one process imports
-    matplotlib and, when the run arrives, forks a copy of itself for the second group
-    (draw_groups); elsewhere one process per group, each importing matplotlib.
-
-    :meth:`send` hands a run over (a PlotRecord: the process does not import
-    cosim.master), :meth:`wait` waits for its PNGs. A process that is never sent a run
-    ends by itself when this one ends (it reads an empty input).
-
-    The processes run at a lower priority (NICENESS, where the platform has os.nice):
-    their imports then take only the time the co-simulation leaves. Measured on this
-    2-core machine (shared with other work), whole default command, 6 rounds each in
-    turn against two processes that each imported cosim.master and matplotlib: CPU time
-    of the plot processes (imports and the four PNGs) median 3.2 to 3.7 s against 5.6 to
-    5.7 s; whole command at a load average of 3 to 4 median 7.9 s against 10.6 s (from
-    the end of the co-simulation 3.2 s against 6.1 s), at a load average of 2.5 to 2.9
-    median 7.4 s against 7.5 s (the imports then end before the co-simulation either way).
-    """
-
-    #: os.nice increment of the plot processes.
-    NICENESS = 15
-    #: Draw the groups in forked copies of one process: where the platform can fork, but
-    #: not on macOS, whose system libraries may run threads that a fork does not copy
-    #: (Python's multiprocessing does not fork there either).
-    FORK = hasattr(os, "fork") and sys.platform != "darwin"
-
-    CHILD = ("import os, pickle, sys\n"
-             "if hasattr(os, 'nice'):\n"
-             "    os.nice({niceness})\n"
-             "sys.path[:0] = {path!r}\n"
-             "from cosim import results\n"
-             "from matplotlib.figure import Figure  # the import that takes the time\n"
-             "data = sys.stdin.buffer.read()\n"
-             "if data:\n"
-             "    results.draw_groups(pickle.loads(data), {groups!r})\n")
-
-    def __init__(self):
-        shares = [PLOT_GROUPS] if self.FORK else [(names,) for names in PLOT_GROUPS]
-        self._processes = [
-            subprocess.Popen([sys.executable, "-c",
-                              self.CHILD.format(path=sys.path, groups=groups,
-                                                niceness=self.NICENESS)],
-                             stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
-                             stderr=subprocess.PIPE)
-            for groups in shares]
-        self._senders = []
-
-    def send(self, result, figures, folder):
-        """Start drawing the PNGs of ``result`` into ``folder``. Returns at once: the run
-        is written to the processes by threads (a process still importing reads it only
-        when done)."""
-        data = pickle.dumps((PlotRecord(result), figures, str(folder)))
-        self._senders = [threading.Thread(target=_write_input, args=(process.stdin, data),
-                                          daemon=True)
-                         for process in self._processes]
-        for sender in self._senders:
-            sender.start()
-
-    def wait(self):
-        """Wait for the PNGs; RuntimeError with the last message of a process that
-        failed."""
-        for sender in self._senders:
-            sender.join()
-        failures = []
-        for process in self._processes:
-            error = process.stderr.read().decode("utf-8", "replace").strip()
-            process.stderr.close()
-            if process.wait() != 0:
-                failures.append(error.splitlines()[-1] if error
-                                else f"exit status {process.returncode}")
-        if failures:
-            raise RuntimeError(f"the plots could not be drawn: {failures[0]}")
-
-
-def _write_input(stream, data):
-    """Write ``data`` to a plot process's input and close it."""
-    try:
-        stream.write(data)
-        stream.close()
-    except BrokenPipeError:  # the process has failed: PlotProcess.wait reports why
-        pass

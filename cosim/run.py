@@ -4,8 +4,8 @@ Drives the planar half-rover over one surface at one speed with the three FMUs c
 by the master (see docs/architecture.md) and writes, into the output folder:
 timeseries.csv, summary.json and the PNG plots acceleration, spectrum, profile, forces
 (``--outputs data``: no plots; ``--outputs summary``: summary.json only). The plots are
-drawn by a second Python process, started before the co-simulation so that it imports
-matplotlib meanwhile (results.PlotProcess).
+drawn by a second Python process, started first so that it imports matplotlib while this
+one imports the master and runs (cosim.plot_process).
 
 The output folder is ``--out DIR``, or by default
 ``results/<surface>-<speed>mh-seed<seed>-<key>``, the key being the first 12 hex digits
@@ -26,6 +26,12 @@ from pathlib import Path
 
 if __package__ in (None, ""):  # run as a script: make the project importable
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from cosim.plot_process import started_early  # noqa: E402  (the standard library only)
+
+#: The plots' process of ``python cosim/run.py``, started before the imports below, so
+#: that it imports matplotlib while this one imports the master and runs (take_plotter).
+EARLY_PLOTTER = started_early(sys.argv[1:]) if __name__ == "__main__" else None
 
 from cosim import cli, master, results  # noqa: E402
 from cosim.experiment.spec import RESERVED  # noqa: E402
@@ -257,7 +263,7 @@ def _progress_bar(quiet):
 
 def save(result, folder, record=None, outputs="all", plotter=None):
     """Write CSV, summary (with ``record``, what ran) and plots (``outputs``: a key of
-    results.OUTPUTS); returns the summary. With ``plotter`` (a results.PlotProcess) the
+    results.OUTPUTS); returns the summary. With ``plotter`` (a cosim.plot_process.PlotProcess) the
     plots are drawn there while this process writes the CSV."""
     figures = results.summary(result, record)
     if outputs == "all" and plotter is not None:
@@ -298,6 +304,26 @@ def error(message, code):
 
 
 def main(argv=None):
+    try:
+        return _main(argv)
+    finally:
+        take_plotter("summary")  # ends the early plots' process if the run did not take it
+
+
+def take_plotter(outputs):
+    """The plots' process of a run with ``outputs`` (a key of results.OUTPUTS): the one
+    started early (EARLY_PLOTTER), else a new one; None, the early one cancelled, for a
+    run without plots."""
+    global EARLY_PLOTTER
+    early, EARLY_PLOTTER = EARLY_PLOTTER, None
+    if outputs != "all":
+        if early is not None:
+            early.cancel()
+        return None
+    return early if early is not None else results.PlotProcess()
+
+
+def _main(argv):
     parser = build_parser()
     args = parser.parse_args(argv)
     system = parameter_set = None
@@ -337,7 +363,7 @@ def main(argv=None):
 def _run(args, case, backend, system, parameter_set, folder, flag):
     prepare(backend)
     # the plots' process imports matplotlib while the co-simulation runs
-    plotter = results.PlotProcess() if args.outputs == "all" else None
+    plotter = take_plotter(args.outputs)
     update, bar = _progress_bar(args.quiet)
 
     def progress(k, n):

@@ -109,3 +109,44 @@ def test_plots_can_be_drawn_by_name_and_an_unknown_name_is_refused(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["spectrum.png"]
     with pytest.raises(ValueError, match="unknown plots \\['speed.png'\\]"):
         results.write_plots(result, figures, tmp_path, names=("speed.png",))
+
+
+def test_figures_made_in_advance_give_the_same_pngs(tmp_path):
+    """blank_figure with its ticks made before the data (what PlotProcess's process does
+    while the co-simulation runs) draws the PNGs byte for byte as a figure made with
+    the data."""
+    result = synthetic_result()
+    figures = results.summary(result)
+    (tmp_path / "plain").mkdir()
+    (tmp_path / "blank").mkdir()
+    plain = results.write_plots(result, figures, tmp_path / "plain")
+    blanks = results.blank_figures(results.PLOTS)
+    assert len(blanks["spectrum.png"][0].axes[0].xaxis.minorTicks) == 40
+    made = results.write_plots(result, figures, tmp_path / "blank", blanks=blanks)
+    assert blanks == {}  # every blank figure was used
+    for a, b in zip(plain, made):
+        assert a.name == b.name and a.read_bytes() == b.read_bytes()
+
+
+@pytest.mark.parametrize("argv, early", [
+    (["--surface", "rough_mare"], True),  # the default outputs: all, with the plots
+    (["--outputs", "data"], False), (["--outputs=summary"], False), (["-h"], False)])
+def test_the_plots_process_is_started_early_only_for_the_default_outputs(argv, early):
+    from cosim.plot_process import started_early
+    plotter = started_early(argv)
+    assert (plotter is not None) == early
+    if plotter is not None:
+        plotter.cancel()
+        assert all(p.returncode is not None for p in plotter._processes)
+
+
+def test_a_run_without_plots_cancels_the_early_process(monkeypatch):
+    from cosim import run
+    from cosim.plot_process import PlotProcess
+    early = PlotProcess()
+    monkeypatch.setattr(run, "EARLY_PLOTTER", early)
+    assert run.take_plotter("data") is None
+    assert run.EARLY_PLOTTER is None
+    assert all(p.returncode is not None for p in early._processes)  # ended, not left running
+    monkeypatch.setattr(run, "EARLY_PLOTTER", early)
+    assert run.take_plotter("all") is early

@@ -1,0 +1,127 @@
+"""The process that draws a run's PNGs beside the co-simulation (:class:`PlotProcess`).
+
+This module imports nothing but the standard library, so that ``cosim/run.py`` can start
+the process before its own imports (numpy, fmpy, the master: about 0.5 s), and the
+process has imported matplotlib and made the blank figures by the time the run is done.
+The drawing itself is :func:`cosim.results.write_plots`, in the process.
+"""
+import os
+import pickle
+import subprocess
+import sys
+import threading
+
+#: The PNGs of a run, in the groups that PlotProcess draws in parallel (each group about
+#: 0.6 s on this machine).
+PLOT_GROUPS = (("acceleration.png", "forces.png"), ("spectrum.png", "profile.png"))
+PLOTS = tuple(name for group in PLOT_GROUPS for name in group)
+
+
+class PlotProcess:
+    """:func:`write_plots` in another Python process, started before the co-simulation:
+    importing matplotlib and making the blank figures (blank_figures, about a quarter of
+    the drawing's cost) run on the machine's other core beside the co-simulation, and
+    the two groups of PLOT_GROUPS are then drawn in parallel beside the CSV that this
+    process writes. Where the platform forks (FORK), one process imports
+    matplotlib and, when the run arrives, forks a copy of itself for the second group
+    (draw_groups); elsewhere one process per group, each importing matplotlib.
+
+    :meth:`send` hands a run over (a PlotRecord: the process does not import
+    cosim.master), :meth:`wait` waits for its PNGs. A process that is never sent a run
+    ends by itself when this one ends (it reads an empty input).
+
+    The processes run at a lower priority (NICENESS, where the platform has os.nice):
+    their imports then take only the time the co-simulation leaves. Measured on this
+    2-core machine (shared with other work), whole default command, 6 rounds each in
+    turn against two processes that each imported cosim.master and matplotlib: CPU time
+    of the plot processes (imports and the four PNGs) median 3.2 to 3.7 s against 5.6 to
+    5.7 s; whole command at a load average of 3 to 4 median 7.9 s against 10.6 s (from
+    the end of the co-simulation 3.2 s against 6.1 s), at a load average of 2.5 to 2.9
+    median 7.4 s against 7.5 s (the imports then end before the co-simulation either way).
+    """
+
+    #: os.nice increment of the plot processes.
+    NICENESS = 15
+    #: Draw the groups in forked copies of one process: where the platform can fork, but
+    #: not on macOS, whose system libraries may run threads that a fork does not copy
+    #: (Python's multiprocessing does not fork there either).
+    FORK = hasattr(os, "fork") and sys.platform != "darwin"
+
+    CHILD = ("import os, pickle, sys\n"
+             "if hasattr(os, 'nice'):\n"
+             "    os.nice({niceness})\n"
+             "sys.path[:0] = {path!r}\n"
+             "from cosim import results\n"
+             "blanks = results.blank_figures([n for names in {groups!r} for n in names])\n"
+             "data = sys.stdin.buffer.read()\n"
+             "if data:\n"
+             "    results.draw_groups(pickle.loads(data), {groups!r}, blanks)\n"
+             "sys.stdout.flush()\n"
+             "sys.stderr.flush()\n"
+             "os._exit(0)  # done: without the interpreter's teardown (matplotlib's, 0.1 s)\n")
+
+    def __init__(self):
+        shares = [PLOT_GROUPS] if self.FORK else [(names,) for names in PLOT_GROUPS]
+        self._processes = [
+            subprocess.Popen([sys.executable, "-c",
+                              self.CHILD.format(path=sys.path, groups=groups,
+                                                niceness=self.NICENESS)],
+                             stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
+                             stderr=subprocess.PIPE)
+            for groups in shares]
+        self._senders = []
+
+    def send(self, result, figures, folder):
+        """Start drawing the PNGs of ``result`` into ``folder``. Returns at once: the run
+        is written to the processes by threads (a process still importing reads it only
+        when done)."""
+        from cosim.results import PlotRecord
+        data = pickle.dumps((PlotRecord(result), figures, str(folder)))
+        self._senders = [threading.Thread(target=_write_input, args=(process.stdin, data),
+                                          daemon=True)
+                         for process in self._processes]
+        for sender in self._senders:
+            sender.start()
+
+    def cancel(self):
+        """End the processes of a run that draws no plots (they have not been sent one)."""
+        for process in self._processes:
+            process.kill()
+            process.wait()
+            process.stdin.close()
+            process.stderr.close()
+
+    def wait(self):
+        """Wait for the PNGs; RuntimeError with the last message of a process that
+        failed."""
+        for sender in self._senders:
+            sender.join()
+        failures = []
+        for process in self._processes:
+            error = process.stderr.read().decode("utf-8", "replace").strip()
+            process.stderr.close()
+            if process.wait() != 0:
+                failures.append(error.splitlines()[-1] if error
+                                else f"exit status {process.returncode}")
+        if failures:
+            raise RuntimeError(f"the plots could not be drawn: {failures[0]}")
+
+
+def _write_input(stream, data):
+    """Write ``data`` to a plot process's input and close it."""
+    try:
+        stream.write(data)
+        stream.close()
+    except BrokenPipeError:  # the process has failed: PlotProcess.wait reports why
+        pass
+
+
+def started_early(argv):
+    """A PlotProcess started now for ``python cosim/run.py`` with the arguments ``argv``,
+    or None where they name ``--outputs`` (the default, "all", draws the plots; any other
+    choice is left to the run, which starts one if it needs it) or ask for help.
+    cosim/run.py calls it before its own imports; the run takes it, or cancels it when it
+    draws no plots (cosim.run.take_plotter)."""
+    if any(arg.startswith("--outp") or arg in ("-h", "--help") for arg in argv):
+        return None
+    return PlotProcess()
