@@ -18,6 +18,7 @@ summary saying so are saved), the environment failed (no C compiler to build the
 FMUs, a full disk) or the plots could not be drawn; 2 bad command line or output folder; 130 interrupted (Ctrl-C or
 SIGTERM: nothing of the run is written, the output folder is as it was).
 """
+import gc
 import hashlib
 import shlex
 import subprocess
@@ -401,4 +402,8 @@ def _run(args, case, backend, system, parameter_set, folder, flag):
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    status = main()
+    # the interpreter's teardown without the garbage collector's passes over the run's
+    # objects (0.1 to 0.4 s; everything written is closed by now)
+    gc.freeze()
+    sys.exit(status)
