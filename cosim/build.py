@@ -118,6 +118,24 @@ def _excluded(relative):
     return relative.suffix == LIBRARY_SUFFIX or any(part in EXCLUDED for part in relative.parts)
 
 
+def _hash_pyc(name, source, tmp):
+    """(its path in the FMU, its bytes) of the bytecode of the module ``name`` (a path in
+    the FMU) with the source ``source``, for the building interpreter: a checked
+    hash-based pyc (PEP 552), which the import uses wherever the FMU is unzipped (an
+    unzipped file's time stamp is the unzipping's, which would fail a time-based pyc) as
+    long as the source is unchanged. The FMU's modules are then not compiled at every
+    instantiation in a new folder, or where no bytecode is written (PYTHONDONTWRITEBYTECODE,
+    a read-only folder): 0.1 to 0.2 s of each start. A Python of another version looks
+    for its own cache tag and compiles, as without it."""
+    import py_compile
+
+    source_file, pyc_file = tmp / "pyc_source.py", tmp / "pyc_source.pyc"
+    source_file.write_bytes(source)
+    py_compile.compile(str(source_file), cfile=str(pyc_file), dfile=name, doraise=True,
+                       invalidation_mode=py_compile.PycInvalidationMode.CHECKED_HASH)
+    return importlib.util.cache_from_source(name), pyc_file.read_bytes()
+
+
 def source_hash(script):
     """SHA-256 over everything an FMU is built from."""
     import pythonfmu
@@ -383,6 +401,8 @@ def build_fmu(name, script, dest):
                         _excluded(item.filename.removeprefix("resources/")):
                     continue
                 out.writestr(item.filename, data)
+                if item.filename.startswith("resources/") and item.filename.endswith(".py"):
+                    out.writestr(*_hash_pyc(item.filename, data, tmp))
             out.writestr("documentation/index.html", _readme_html(script.parent / "readme.md", name))
             out.writestr("resources/requirements.txt", _requirements_text(modules))
             out.writestr("resources/embedded_python.txt", embedded_python_record(modules))

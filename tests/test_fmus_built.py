@@ -163,3 +163,28 @@ def test_documentation_is_the_readme_as_html_with_no_link_out_of_the_fmu(model):
             target = node.get(attribute, "")
             if target and not target.startswith(("http:", "https:", "mailto:", "#")):
                 assert posixpath.normpath(f"documentation/{target}") in names, target
+
+
+COMPILES = textwrap.dedent("""
+    import sys, importlib._bootstrap_external as bootstrap
+    compiled = []
+    source_to_code = bootstrap.SourceLoader.source_to_code
+    def counting(self, data, path, *args, **kwargs):
+        compiled.append(path)
+        return source_to_code(self, data, path, *args, **kwargs)
+    bootstrap.SourceLoader.source_to_code = counting
+    from fmpy import simulate_fmu
+    simulate_fmu(sys.argv[1], stop_time=0.01, output_interval=0.005)
+    print([p for p in compiled if "resources" in p])
+""")
+
+
+@pytest.mark.parametrize("model", sorted(fmu_scripts()))
+def test_an_fmu_unzipped_anew_loads_its_modules_without_compiling_them(model):
+    """The FMU carries checked hash-based pycs of its modules (cosim.build._hash_pyc):
+    fmpy's simulate_fmu unzips it into a new folder, where no bytecode is written
+    (PYTHONDONTWRITEBYTECODE), and its modules are still not compiled."""
+    out = subprocess.run([sys.executable, "-c", COMPILES, str(ensure_fmu(model))],
+                         capture_output=True, text=True, check=True,
+                         env={**os.environ, "PYTHONDONTWRITEBYTECODE": "1"})
+    assert out.stdout.strip().splitlines()[-1] == "[]"
