@@ -47,12 +47,18 @@ class PlotProcess:
     #: (Python's multiprocessing does not fork there either).
     FORK = hasattr(os, "fork") and sys.platform != "darwin"
 
-    CHILD = ("import os, pickle, sys\n"
+    #: The plots' process: its imports; the blank figures, one of each group in turn until
+    #: the run has come (where the platform can poll a pipe); the drawing; an end without
+    #: the interpreter's teardown.
+    CHILD = ("import itertools, os, pickle, select, sys\n"
              "if hasattr(os, 'nice'):\n"
              "    os.nice({niceness})\n"
              "sys.path[:0] = {path!r}\n"
              "from cosim import results\n"
-             "blanks = results.blank_figures([n for names in {groups!r} for n in names])\n"
+             "names = [n for row in itertools.zip_longest(*{groups!r}) for n in row if n]\n"
+             "ready = (None if os.name == 'nt' else\n"
+             "         lambda: bool(select.select([sys.stdin], [], [], 0)[0]))\n"
+             "blanks = results.blank_figures(names, ready=ready)\n"
              "data = sys.stdin.buffer.read()\n"
              "if data:\n"
              "    results.draw_groups(pickle.loads(data), {groups!r}, blanks)\n"

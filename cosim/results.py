@@ -336,10 +336,17 @@ def blank_figure(name, ticks=0):
     return fig, axes
 
 
-def blank_figures(names, ticks=BLANK_TICKS):
-    """{name: blank_figure(name, ticks)} for the PNGs ``names``: what write_plots'
-    ``blanks`` takes."""
-    return {name: blank_figure(name, ticks) for name in names}
+def blank_figures(names, ticks=BLANK_TICKS, ready=None):
+    """{name: blank_figure(name, ticks)} for the PNGs ``names``, in their order: what
+    write_plots' ``blanks`` takes. ``ready``: a function telling that the run has come,
+    asked before each figure; the figures not made by then are left to write_plots (the
+    run is not kept waiting)."""
+    blanks = {}
+    for name in names:
+        if ready is not None and ready():
+            break
+        blanks[name] = blank_figure(name, ticks)
+    return blanks
 
 
 def write_plots(result, figures, folder, names=PLOTS, blanks=None):

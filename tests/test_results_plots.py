@@ -150,3 +150,13 @@ def test_a_run_without_plots_cancels_the_early_process(monkeypatch):
     assert all(p.returncode is not None for p in early._processes)  # ended, not left running
     monkeypatch.setattr(run, "EARLY_PLOTTER", early)
     assert run.take_plotter("all") is early
+
+
+def test_blank_figures_stop_when_the_run_has_come():
+    asked = []
+
+    def ready():
+        asked.append(1)
+        return len(asked) > 2
+    blanks = results.blank_figures(results.PLOTS, ready=ready)
+    assert list(blanks) == list(results.PLOTS[:2])
