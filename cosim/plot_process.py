@@ -38,6 +38,13 @@ class PlotProcess:
     5.7 s; whole command at a load average of 3 to 4 median 7.9 s against 10.6 s (from
     the end of the co-simulation 3.2 s against 6.1 s), at a load average of 2.5 to 2.9
     median 7.4 s against 7.5 s (the imports then end before the co-simulation either way).
+    Once the co-simulation took 1.1 s instead of 2 to 3 s (the compiled FMU steps), the
+    imports ended after it: cosim/run.py now starts this process before its own imports
+    (started_early), the process makes its blank figures until the run comes and ends
+    without the interpreter's teardown. Timed inside one default run (load average 1):
+    co-simulation done at 1.9 s, the process's imports at 1.8 to 2.0 s, the run read at
+    2.1 to 2.4 s, the PNGs done 0.65 to 0.75 s later (1.0 to 1.2 s later without the
+    blank figures and with the teardown).
     """
 
     #: os.nice increment of the plot processes.
