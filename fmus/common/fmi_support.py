@@ -330,7 +330,6 @@ class LunarSlave(Fmi2Slave):
             self._push(self._all_reals)
 
     def set_integer(self, vrs, new):
-        self._pull()
         entry = self._names(vrs, self._int_refs, "Integer")
         if entry is not None and self._settable(vrs, entry[0]):
             self._values.update(zip(entry[0], new))

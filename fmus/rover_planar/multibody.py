@@ -532,11 +532,11 @@ class PlanarRover:
         if self._native is None:
             return None
         function = load_compiled(rover_native.LIBRARY, "rover_step", ctypes.c_int)
+        if function is None:
+            return None
         try:
             self.get_state()  # checks the layout of the impulses
         except ValueError:
-            return None
-        if function is None:
             return None
 
         def doubles(handle, offset):
