@@ -24,10 +24,11 @@ Each folder ``fmus/<package>/`` holding an FMU script ``<ClassName>.py`` becomes
    next to the module that loads them; elsewhere that module falls back to its Python
    twin (see rover_planar/rover_native.py). For in-process use they are compiled in
    place in the source tree (``build_in_place``, git-ignored).
-6. The master's own C source, ``cosim/csv_rows.c`` (the row formatter of
-   ``cosim.results.write_csv``), is compiled in place too (``build_master``, by
-   ``ensure_all`` and ``python -m cosim.build``); where it is missing the CSV is written
-   by numpy.savetxt, with the same bytes.
+6. The master's own C sources, ``cosim/csv_rows.c`` (the row formatter of
+   ``cosim.results.write_csv``) and ``cosim/master_loop.c`` (the FMI calls of one
+   communication step of ``cosim.master``), are compiled in place too (``build_master``,
+   by ``ensure_all`` and ``python -m cosim.build``); where they are missing the CSV is
+   written by numpy.savetxt, with the same bytes, and the steps by the Python loop.
 
 An FMU is rebuilt only when the SHA-256 of its sources (package files, fmus/common,
 this file, pythonfmu's version, the building interpreter, whether a win64 cross compiler
@@ -433,9 +434,9 @@ def ensure_fmu(name, force=False):
 
 
 def build_master():
-    """Compile the master's C sources in place (MASTER_SOURCES: csv_rows.c, called
-    through the Python C API, so against the building interpreter's Python.h) where
-    they changed; returns the libraries' paths."""
+    """Compile the master's C sources in place (MASTER_SOURCES: csv_rows.c, which calls
+    the Python C API, so against the building interpreter's Python.h, and master_loop.c)
+    where they changed; returns the libraries' paths."""
     return build_in_place(MASTER_SOURCES, _python_headers())
 
 

@@ -25,13 +25,18 @@ from consistent values.
 
 Two backends run the same loop: ``FmiBackend`` (the built FMUs through fmpy, the
 product) and ``DirectBackend`` (the same FMU classes as plain Python objects, no FMI
-layer: the baseline of the benchmark and a check that FMI changes nothing).
+layer: the baseline of the benchmark and a check that FMI changes nothing). With the FMUs
+each step's FMI calls are made from C (master_loop.c, built by cosim.build.build_master;
+the Python loop where it is not built): the same calls in the same order, without Python
+between them.
 """
+import ctypes
 import math
 import struct
-from ctypes import PYFUNCTYPE, c_double, c_int, c_size_t, c_uint, c_void_p, cast
+from ctypes import PYFUNCTYPE, c_double, c_int, c_long, c_size_t, c_uint, c_void_p, cast
 from dataclasses import dataclass, field
 from operator import itemgetter
+from pathlib import Path
 
 import numpy as np
 
@@ -65,6 +70,8 @@ INSTANCES = {"terrain": "TerrainProfile", "wheel1": "WheelSoil", "wheel2": "Whee
 MPH = 1.0 / 3600.0  # 1 m/h in m/s
 
 WHEEL_STATE = ("x", "z", "vx", "vz", "omega", "angle")
+#: A wheel's inputs: its state, then the ground height and slope under it.
+WHEEL_INPUTS = tuple(f"wheel.{s}" for s in WHEEL_STATE) + ("ground.height", "ground.slope")
 #: The soil load's Jacobian with respect to the wheel state (z, vx, vz, omega).
 LOAD_JACOBIAN = ("dFx_dz", "dFx_dvx", "dFx_dvz", "dFx_domega", "dFz_dvx", "dFz_domega",
                  "dMy_dz", "dMy_dvx", "dMy_dvz", "dMy_domega")
@@ -238,6 +245,12 @@ class _FmiHandle:
 
     def exit(self):
         self.inst.exit_initialization()
+
+    def compiled_call(self, call, names=()):
+        """(address of the FMU's fmi2<call>, the component, the value references of
+        ``names``): one call of the compiled loop (_CompiledSteps)."""
+        function = getattr(self.inst.fmu.dll, f"fmi2{call}")
+        return cast(function, c_void_p).value, self.inst.fmu.component, self.inst.refs(names)
 
     def stepper(self):
         do_step = self._raw("DoStep")
@@ -426,8 +439,7 @@ def _run(case, handles, params, progress, max_time):
     rover_forces = rover.setter(ROVER_INPUTS)
     terrain_query = terrain.setter(tuple(f"x[{i}]" for i in WHEELS))
     terrain_ground = terrain.getter(TERRAIN_OUT)
-    wheel_inputs = [w.setter(tuple(f"wheel.{s}" for s in WHEEL_STATE)
-                             + ("ground.height", "ground.slope")) for w in wheels]
+    wheel_inputs = [w.setter(WHEEL_INPUTS) for w in wheels]
     # the recorded outputs, then the expansion point (not recorded: in this scheme it is
     # the rover's wheel state at t_k, which is)
     wheel_outputs = [w.getter(WHEEL_RECORD + WHEEL_ORIGIN) for w in wheels]
@@ -502,33 +514,141 @@ def _run(case, handles, params, progress, max_time):
         data[:, 1:] = raw[:rows, record_pick]
         return Result(case, columns, data, start, end, complete)
 
+    # the same step, compiled where the handles are FMUs': the calls up to the end test
+    # and after it, with the line's indices of their values
+    def indices(part):
+        return range(part.start, part.stop)
+    before = ([("get", rover, ROVER_RECORD + ROVER_QUERY + ROVER_WHEEL, indices(rover_out)),
+               ("set", terrain, tuple(f"x[{i}]" for i in WHEELS), indices(query)),
+               ("step", terrain), ("get", terrain, TERRAIN_OUT, indices(ground_out))]
+              + [("set", w, WHEEL_INPUTS, gather) for w, gather in zip(wheels, wheel_gather)]
+              + [call for w, out in zip(wheels, wheel_out)
+                 for call in (("step", w), ("get", w, WHEEL_RECORD + WHEEL_ORIGIN,
+                                             indices(out)))])
+    after = [("set", rover, ROVER_INPUTS, forces_gather), ("step", rover)]
+    compiled = _CompiledSteps.create(before, after, raw, rear_x, end, h, n_max)
+
     wheel_links = list(zip(wheel_steps, wheel_outputs, wheel_out))
     rows = 0
     k = 0
     try:
-        for k in range(n_max + 1):
-            t = k * h
+        if compiled is not None:
+            for k in range(n_max + 1):
+                logged = list(map(len, compiled.logs))  # each call's instance's messages
+                code = compiled.step(k)
+                if code >= 0:
+                    raise compiled.failure(code, logged[code])
+                rows = k + 1
+                if code == -2:
+                    break
+                if progress is not None:
+                    progress(k + 1, n_max)
             line = raw[k]
-            line[rover_out] = rover_outputs()
-            terrain_query(line[query])
-            terrain_step(t, h)
-            line[ground_out] = terrain_ground()
-            ground_to_wheels(line)
-            for step, get, out in wheel_links:
-                step(t, h)
-                line[out] = get()
-            rows = k + 1
-            if line[rear_x] > end or k == n_max:
-                break
-            rover_forces(line[forces_gather])
-            rover_step(t, h)
-            if progress is not None:
-                progress(k + 1, n_max)
+        else:
+            for k in range(n_max + 1):
+                t = k * h
+                line = raw[k]
+                line[rover_out] = rover_outputs()
+                terrain_query(line[query])
+                terrain_step(t, h)
+                line[ground_out] = terrain_ground()
+                ground_to_wheels(line)
+                for step, get, out in wheel_links:
+                    step(t, h)
+                    line[out] = get()
+                rows = k + 1
+                if line[rear_x] > end or k == n_max:
+                    break
+                rover_forces(line[forces_gather])
+                rover_step(t, h)
+                if progress is not None:
+                    progress(k + 1, n_max)
     except FmuCallError as exc:
         raise SimulationFailed(f"{exc.instance} failed at t = {k * h:.3f} s in {exc.call}: "
                                f"{'; '.join(exc.messages) or 'no log message'}",
                                result(rows, False)) from None
     return result(rows, bool(line[rear_x] > end))
+
+
+#: The compiled step of the loop (master_loop.c), built by cosim.build.build_master.
+MASTER_LOOP = Path(__file__).with_name("master_loop.so")
+
+
+class _Call(ctypes.Structure):
+    """Mirror of the C struct ``Call`` in master_loop.c."""
+    _fields_ = [("kind", c_long), ("function", c_void_p), ("component", c_void_p),
+                ("refs", ctypes.POINTER(c_uint)), ("count", c_long),
+                ("at", ctypes.POINTER(c_long))]
+
+
+class _Plan(ctypes.Structure):
+    """Mirror of the C struct ``Plan`` in master_loop.c."""
+    _fields_ = [("calls", ctypes.POINTER(_Call)), ("before", c_long), ("total", c_long),
+                ("width", c_long), ("rear_x", c_long), ("end", c_double), ("h", c_double),
+                ("n_max", c_long)]
+
+
+class _CompiledSteps:
+    """The loop's communication step by master_loop.c: the FMI calls of ``before`` (up to
+    the end test) and ``after``, each (kind, handle, variables, the record line's indices
+    of their values; kind "get", "set" or "step"), in order, made from C without Python
+    between them. The same calls as the Python loop of _run, which tests/test_master.py
+    holds equal to it bit for bit.
+
+    Use :meth:`create`, which gives None where the loop cannot be compiled: a handle that
+    is not an FMU's (the direct coupling), or the library not built.
+    """
+
+    KINDS = {"get": (0, "GetReal"), "set": (1, "SetReal"), "step": (2, "DoStep")}
+    #: Values per call the C step holds (MAX_VALUES in master_loop.c).
+    MAX_VALUES = 256
+
+    @classmethod
+    def create(cls, before, after, raw, rear_x, end, h, n_max):
+        calls = before + after
+        if not all(hasattr(handle, "compiled_call") for _, handle, *_ in calls):
+            return None
+        try:
+            function = ctypes.PyDLL(str(MASTER_LOOP)).master_step
+        except (OSError, AttributeError):
+            return None
+        return cls(function, calls, len(before), raw, rear_x, end, h, n_max)
+
+    def __init__(self, function, calls, before, raw, rear_x, end, h, n_max):
+        function.restype = c_long
+        function.argtypes = (ctypes.POINTER(_Plan), c_void_p, c_long, ctypes.POINTER(c_int))
+        self._calls = [(handle, self.KINDS[kind][1]) for kind, handle, *_ in calls]
+        #: Per call, the log of its instance (FmuCallError's messages are those since the step).
+        self.logs = [handle.messages() for handle, _ in self._calls]
+        table = (_Call * len(calls))()
+        self._keep = [table, raw]
+        for slot, (kind, handle, *rest) in zip(table, calls):
+            names, at = rest if rest else ((), ())
+            if len(names) > self.MAX_VALUES:
+                raise ValueError(f"{len(names)} values in one call: at most {self.MAX_VALUES}")
+            code, call = self.KINDS[kind]
+            address, component, refs = handle.compiled_call(call, names)
+            refs = (c_uint * max(len(refs), 1))(*refs)
+            at = (c_long * max(len(at), 1))(*(int(i) for i in at))
+            self._keep += [refs, at]
+            slot.kind, slot.function, slot.component = code, address, component
+            slot.refs, slot.count, slot.at = refs, len(names), at
+        self._plan = _Plan(table, before, len(calls), raw.shape[1], rear_x, end, h, n_max)
+        self._args = (ctypes.byref(self._plan), raw.ctypes.data)
+        self._status = c_int()
+        self._status_ref = ctypes.byref(self._status)
+        self._function = function
+
+    def step(self, k):
+        """Step k: -1 done, -2 the run's last (as master_step), else the index of the call
+        that failed (:meth:`failure`)."""
+        return self._function(*self._args, k, self._status_ref)
+
+    def failure(self, index, first):
+        """The FmuCallError of the failed call ``index``; ``first``: the number of messages
+        its instance had logged before the step."""
+        handle, call = self._calls[index]
+        return FmuCallError(handle.name, call, self._status.value, handle.messages()[first:])
 
 
 def soil_codes():

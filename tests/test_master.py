@@ -66,3 +66,51 @@ def test_a_run_stopped_by_its_time_limit_is_not_complete():
     assert result["time"][-1] == pytest.approx(2.0)
     assert result["rover.query[3].x"][-1] < result.profile_end
     assert not result.complete
+
+
+def fmi_run_both_loops(case, monkeypatch):
+    """(outcomes, doSteps): an FMI run with the compiled loop, then with the Python loop
+    (the library missing), each outcome the Result or the SimulationFailed (message and
+    partial record); and per run how many doSteps the Python loop's closures made."""
+    stepped = []
+    stepper = master._FmiHandle.stepper
+
+    def counting(self):
+        step = stepper(self)
+
+        def call(t, h):
+            stepped.append(self.name)
+            step(t, h)
+        return call
+    monkeypatch.setattr(master._FmiHandle, "stepper", counting)
+    outcomes, steps = [], []
+    for library in (master.MASTER_LOOP, master.MASTER_LOOP.with_name("missing.so")):
+        monkeypatch.setattr(master, "MASTER_LOOP", library)
+        stepped.clear()
+        try:
+            outcomes.append(master.simulate(case, master.FmiBackend()))
+        except master.SimulationFailed as exc:
+            outcomes.append(exc)
+        steps.append(len(stepped))
+    return outcomes, steps
+
+
+def test_the_compiled_loop_makes_the_python_loops_calls(monkeypatch):
+    case = master.Case(surface="obstacle_one_side", length=1.0, speed=400.0)
+    (compiled, python), steps = fmi_run_both_loops(case, monkeypatch)
+    assert steps[0] == 0 and steps[1] > 0  # the compiled loop, then the Python one
+    assert compiled.complete and python.complete
+    assert np.array_equal(compiled.data, python.data)
+
+
+def test_a_failure_in_the_compiled_loop_is_reported_as_in_the_python_loop(monkeypatch):
+    # a soil so soft that the wheels sink to the axle: WheelSoil discards the step
+    case = master.Case(surface="flat", length=0.5,
+                       settings={"wheels": {"soil.kphi": 2000.0, "soil.kc": 0.0}})
+    (compiled, python), steps = fmi_run_both_loops(case, monkeypatch)
+    assert steps[0] == 0 and steps[1] > 0
+    assert isinstance(compiled, master.SimulationFailed)
+    assert str(compiled) == str(python)
+    assert str(compiled).startswith("wheel") and "in DoStep" in str(compiled)
+    assert "reaches the wheel radius" in str(compiled)
+    assert np.array_equal(compiled.result.data, python.result.data)
