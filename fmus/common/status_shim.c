@@ -146,18 +146,19 @@ typedef struct {
  *     is not in stepping mode) goes to Python as before, which reports what is wrong.
  * The model keeps the mirror exact: it writes back every value a Python call changes.
  *
- * Compiled step. A model whose step is a compiled function (of its inputs, and of a state
- * it keeps in the function's context) also registers that function (lunarFastNative): fmi2DoStep then calls it on
- * the mirror, without Python at all, when the model allows it (FAST_NATIVE, which the
- * model clears while it is in an error state or needs its Python step), the step size
- * is finite and positive and every input is finite and within its bounds. The function
- * gets the values of its input references in order and fills its results; it returns 0
- * when it has done the step, and then this shim writes the results (and inputs to be
- * echoed) into their outputs and marks them newer than the model's own (FAST_AHEAD: the
- * model reads them, and its state, back before it next runs). A declined step must have
- * changed nothing. Anything else it returns, and every case
- * the checks exclude, goes to the model's Python do_step, which does the same step or
- * reports, with its message, why it cannot: the compiled step never logs.
+ * Compiled step. A model whose step is a compiled function (of its inputs, and of a
+ * state it keeps in the function's context) also registers that function
+ * (lunarFastNative): fmi2DoStep then calls it on the mirror, without Python at all, when
+ * the model allows it (FAST_NATIVE, which the model clears while it is in an error state
+ * or needs its Python step), the step size is finite and positive and every input is
+ * finite and within its bounds. The function gets the values of its input references in
+ * order and fills its results; it returns 0 when it has done the step, and then this shim
+ * writes the results (and inputs to be echoed) into their outputs and marks them newer
+ * than the model's own (FAST_AHEAD: the model reads them, and its state, back before it
+ * next runs). Anything else it returns (a declined step, which must have changed
+ * nothing), and every case the checks exclude, goes to the model's Python do_step, which
+ * does the same step or reports, with its message, why it cannot: the compiled step never
+ * logs.
  *
  * The results are the same numbers as through Python (tests/test_fast_access.py); with
  * LUNAR_FMU_FAST_ACCESS=0 in the environment the model does not attach.
