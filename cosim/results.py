@@ -15,6 +15,7 @@ of two runs and a run that could not be written leaves the previous one as it wa
 """
 import ctypes
 import json
+import math
 import os
 import pickle
 import subprocess
@@ -89,7 +90,9 @@ def spectrum_figures(result, mask, f, amp):
     vane_hz = order * passing_hz
     stiffness = np.mean([np.mean(result[f"wheel{i}.stiffness"][mask]) for i in WHEELS])
     load = np.mean([np.mean(result[f"wheel{i}.normal_force"][mask]) for i in WHEELS])
-    bounce_hz = float(np.sqrt(stiffness * LUNAR_GRAVITY / load) / (2.0 * np.pi))
+    # undefined (nan) without a positive stiffness and load: no spring to bounce on
+    bounce_hz = (float(np.sqrt(stiffness * LUNAR_GRAVITY / load) / (2.0 * np.pi))
+                 if stiffness > 0.0 and load > 0.0 else math.nan)
     speed = float(np.mean(result["rover.chassis.vx"][mask]))
     resolution = _setting(case, ["terrain"], "resolution", DEFAULT_RESOLUTION)
     band = [speed / case.length, speed / (2.0 * resolution)]
@@ -285,7 +288,20 @@ def write_csv(result, path):
 
 
 def write_summary(figures, path):
-    Path(path).write_text(json.dumps(figures, indent=2) + "\n")
+    """summary.json: ``figures`` as strict JSON (RFC 8259), an undefined figure (a float
+    nan or infinite, e.g. a spectral line with no spectrum bin near it) as null."""
+    Path(path).write_text(json.dumps(_strict(figures), indent=2, allow_nan=False) + "\n")
+
+
+def _strict(value):
+    """``value`` with every non-finite float in it replaced by None (JSON's null)."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {key: _strict(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_strict(item) for item in value]
+    return value
 
 
 #: Resolution of the PNGs [dots per inch]; a 9 in wide figure is 990 pixels wide.

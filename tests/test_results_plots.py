@@ -160,3 +160,23 @@ def test_blank_figures_stop_when_the_run_has_come():
         return len(asked) > 2
     blanks = results.blank_figures(results.PLOTS, ready=ready)
     assert list(blanks) == list(results.PLOTS[:2])
+
+
+def test_summary_json_is_strict_json_with_undefined_figures_as_null(tmp_path):
+    """The synthetic record has no bounce mode (its mean stiffness is not positive) and
+    spectral lines with no bin near them: their figures are nan in the summary, null in
+    summary.json, which a strict parser reads; no RuntimeWarning on the way."""
+    import json
+    import math
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        figures = results.summary(synthetic_result())
+    assert math.isnan(figures["spectrum"]["bounce_mode_hz"])
+    results.write_summary(figures, tmp_path / "summary.json")
+
+    def refuse(constant):
+        raise ValueError(f"{constant} is not JSON")
+    written = json.loads((tmp_path / "summary.json").read_text(), parse_constant=refuse)
+    assert written["spectrum"]["bounce_mode_hz"] is None
+    assert written["peak_az_g"] == figures["peak_az_g"]
