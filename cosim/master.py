@@ -443,9 +443,6 @@ def _run(case, handles, params, progress, max_time):
     # the recorded outputs, then the expansion point (not recorded: in this scheme it is
     # the rover's wheel state at t_k, which is)
     wheel_outputs = [w.getter(WHEEL_RECORD + WHEEL_ORIGIN) for w in wheels]
-    terrain_step = terrain.stepper()
-    wheel_steps = [w.stepper() for w in wheels]
-    rover_step = rover.stepper()
 
     # One line of the raw record per step holds every value got, as got: the rover's
     # outputs, the terrain's, then each wheel's. The values passed on are gathered from
@@ -514,21 +511,18 @@ def _run(case, handles, params, progress, max_time):
         data[:, 1:] = raw[:rows, record_pick]
         return Result(case, columns, data, start, end, complete)
 
-    # the same step, compiled where the handles are FMUs': the calls up to the end test
-    # and after it, with the line's indices of their values
-    def indices(part):
-        return range(part.start, part.stop)
-    before = ([("get", rover, ROVER_RECORD + ROVER_QUERY + ROVER_WHEEL, indices(rover_out)),
-               ("set", terrain, tuple(f"x[{i}]" for i in WHEELS), indices(query)),
-               ("step", terrain), ("get", terrain, TERRAIN_OUT, indices(ground_out))]
+    # One communication step: its calls up to the end test and after it, each (kind,
+    # handle, variables, the line's indices of their values), made from C where the
+    # handles are FMUs' (_CompiledSteps), else by the Python loop (_python_calls).
+    before = ([("get", rover, ROVER_RECORD + ROVER_QUERY + ROVER_WHEEL, rover_out),
+               ("set", terrain, tuple(f"x[{i}]" for i in WHEELS), query),
+               ("step", terrain), ("get", terrain, TERRAIN_OUT, ground_out)]
               + [("set", w, WHEEL_INPUTS, gather) for w, gather in zip(wheels, wheel_gather)]
               + [call for w, out in zip(wheels, wheel_out)
-                 for call in (("step", w), ("get", w, WHEEL_RECORD + WHEEL_ORIGIN,
-                                             indices(out)))])
+                 for call in (("step", w), ("get", w, WHEEL_RECORD + WHEEL_ORIGIN, out))])
     after = [("set", rover, ROVER_INPUTS, forces_gather), ("step", rover)]
     compiled = _CompiledSteps.create(before, after, raw, rear_x, end, h, n_max)
 
-    wheel_links = list(zip(wheel_steps, wheel_outputs, wheel_out))
     rows = 0
     k = 0
     try:
@@ -545,22 +539,17 @@ def _run(case, handles, params, progress, max_time):
                     progress(k + 1, n_max)
             line = raw[k]
         else:
+            calls_before, calls_after = _python_calls(before, h), _python_calls(after, h)
             for k in range(n_max + 1):
                 t = k * h
                 line = raw[k]
-                line[rover_out] = rover_outputs()
-                terrain_query(line[query])
-                terrain_step(t, h)
-                line[ground_out] = terrain_ground()
-                ground_to_wheels(line)
-                for step, get, out in wheel_links:
-                    step(t, h)
-                    line[out] = get()
+                for call in calls_before:
+                    call(line, t)
                 rows = k + 1
                 if line[rear_x] > end or k == n_max:
                     break
-                rover_forces(line[forces_gather])
-                rover_step(t, h)
+                for call in calls_after:
+                    call(line, t)
                 if progress is not None:
                     progress(k + 1, n_max)
     except FmuCallError as exc:
@@ -568,6 +557,23 @@ def _run(case, handles, params, progress, max_time):
                                f"{'; '.join(exc.messages) or 'no log message'}",
                                result(rows, False)) from None
     return result(rows, bool(line[rear_x] > end))
+
+
+def _python_calls(calls, h):
+    """The calls of a step (as _run lists them) as functions of (record line, t) on the
+    handles' getters, setters and steppers: the Python loop."""
+    made = []
+    for kind, handle, *rest in calls:
+        if kind == "step":
+            made.append(lambda line, t, step=handle.stepper(): step(t, h))
+        elif kind == "set":
+            names, at = rest
+            made.append(lambda line, t, put=handle.setter(names), at=at: put(line[at]))
+        else:
+            names, at = rest
+            made.append(lambda line, t, get=handle.getter(names), at=at:
+                        line.__setitem__(at, get()))
+    return made
 
 
 #: The compiled step of the loop (master_loop.c), built by cosim.build.build_master.
@@ -591,9 +597,9 @@ class _Plan(ctypes.Structure):
 class _CompiledSteps:
     """The loop's communication step by master_loop.c: the FMI calls of ``before`` (up to
     the end test) and ``after``, each (kind, handle, variables, the record line's indices
-    of their values; kind "get", "set" or "step"), in order, made from C without Python
-    between them. The same calls as the Python loop of _run, which tests/test_master.py
-    holds equal to it bit for bit.
+    of their values: a slice or an index array; kind "get", "set" or "step"), in order,
+    made from C without Python between them. The calls _python_calls makes in Python;
+    tests/test_master.py holds the two equal bit for bit.
 
     Use :meth:`create`, which gives None where the loop cannot be compiled: a handle that
     is not an FMU's (the direct coupling), or the library not built.
@@ -622,6 +628,7 @@ class _CompiledSteps:
         self.logs = [handle.messages() for handle, _ in self._calls]
         table = (_Call * len(calls))()
         self._keep = [table, raw]
+        line_index = np.arange(raw.shape[1])
         for slot, (kind, handle, *rest) in zip(table, calls):
             names, at = rest if rest else ((), ())
             if len(names) > self.MAX_VALUES:
@@ -629,7 +636,7 @@ class _CompiledSteps:
             code, call = self.KINDS[kind]
             address, component, refs = handle.compiled_call(call, names)
             refs = (c_uint * max(len(refs), 1))(*refs)
-            at = (c_long * max(len(at), 1))(*(int(i) for i in at))
+            at = (c_long * max(len(names), 1))(*line_index[at].tolist() if names else ())
             self._keep += [refs, at]
             slot.kind, slot.function, slot.component = code, address, component
             slot.refs, slot.count, slot.at = refs, len(names), at
