@@ -28,7 +28,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from cosim import analysis
-from cosim.plot_process import PLOT_GROUPS, PLOTS, PlotProcess  # noqa: F401 (their home)
+from cosim.plot_process import PLOTS
 
 WHEELS = (1, 2, 3)
 #: What a run writes into its folder, by name (run.py --outputs, experiment specs).

@@ -28,7 +28,7 @@ from pathlib import Path
 if __package__ in (None, ""):  # run as a script: make the project importable
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from cosim.plot_process import started_early  # noqa: E402  (the standard library only)
+from cosim.plot_process import PlotProcess, started_early  # noqa: E402  (standard library only)
 
 #: The plots' process of ``python cosim/run.py``, started before the imports below, so
 #: that it imports matplotlib while this one imports the master and runs (take_plotter).
@@ -321,7 +321,7 @@ def take_plotter(outputs):
         if early is not None:
             early.cancel()
         return None
-    return early if early is not None else results.PlotProcess()
+    return early if early is not None else PlotProcess()
 
 
 def _main(argv):

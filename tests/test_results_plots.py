@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from cosim import master, results
+from cosim.plot_process import PLOT_GROUPS, PlotProcess, started_early
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -43,11 +44,11 @@ def synthetic_result():
     return master.Result(master.Case(), columns, data, 2.0, 12.0)
 
 
-class LightPlotProcess(results.PlotProcess):
+class LightPlotProcess(PlotProcess):
     """A PlotProcess whose processes fail if they import cosim.master or fmpy."""
     CHILD = ("import sys\n"
              "sys.modules.update(dict.fromkeys(('cosim.master', 'fmpy'), None))\n"
-             + results.PlotProcess.CHILD)
+             + PlotProcess.CHILD)
 
 
 @pytest.fixture(params=[True, False], ids=["fork", "a process per group"])
@@ -56,7 +57,7 @@ def plot_process(request, monkeypatch):
     platform can fork) or in a process per group."""
     if request.param and not hasattr(os, "fork"):
         pytest.skip("the platform cannot fork")
-    monkeypatch.setattr(results.PlotProcess, "FORK", request.param)
+    monkeypatch.setattr(PlotProcess, "FORK", request.param)
     return request.param
 
 
@@ -64,7 +65,7 @@ def test_plot_process_draws_the_same_pngs_without_cosim_master(tmp_path, plot_pr
     result = synthetic_result()
     figures = results.summary(result)
     plotter = LightPlotProcess()
-    assert len(plotter._processes) == (1 if plot_process else len(results.PLOT_GROUPS))
+    assert len(plotter._processes) == (1 if plot_process else len(PLOT_GROUPS))
     (tmp_path / "child").mkdir()
     (tmp_path / "here").mkdir()
     plotter.send(result, figures, tmp_path / "child")
@@ -132,7 +133,6 @@ def test_figures_made_in_advance_give_the_same_pngs(tmp_path):
     (["--surface", "rough_mare"], True),  # the default outputs: all, with the plots
     (["--outputs", "data"], False), (["--outputs=summary"], False), (["-h"], False)])
 def test_the_plots_process_is_started_early_only_for_the_default_outputs(argv, early):
-    from cosim.plot_process import started_early
     plotter = started_early(argv)
     assert (plotter is not None) == early
     if plotter is not None:
@@ -142,7 +142,6 @@ def test_the_plots_process_is_started_early_only_for_the_default_outputs(argv, e
 
 def test_a_run_without_plots_cancels_the_early_process(monkeypatch):
     from cosim import run
-    from cosim.plot_process import PlotProcess
     early = PlotProcess()
     monkeypatch.setattr(run, "EARLY_PLOTTER", early)
     assert run.take_plotter("data") is None
