@@ -91,13 +91,18 @@ GEAR_JACC_OFFSET = 144
 SPACE_DT_OFFSET = 88
 
 
+def _double_pointer(handle, offset):
+    """``double*`` to byte ``offset`` of a Chipmunk object (cffi pointer)."""
+    return ffi.cast("double *", ffi.cast("char *", handle) + offset)
+
+
 def _doubles(handle, offset, count):
     """The ``count`` doubles at byte ``offset`` of a Chipmunk object (cffi pointer)."""
-    return list(ffi.cast("double *", ffi.cast("char *", handle) + offset)[0:count])
+    return list(_double_pointer(handle, offset)[0:count])
 
 
 def _set_doubles(handle, offset, values):
-    pointer = ffi.cast("double *", ffi.cast("char *", handle) + offset)
+    pointer = _double_pointer(handle, offset)
     for k, value in enumerate(values):
         pointer[k] = value
 
@@ -538,12 +543,9 @@ class PlanarRover:
             self.get_state()  # checks the layout of the impulses
         except ValueError:
             return None
-
-        def doubles(handle, offset):
-            return ffi.cast("double *", ffi.cast("char *", handle) + offset)
-        impulses = ([doubles(j._constraint, PIVOT_JACC_OFFSET) for j in self.pins]
-                    + [doubles(self.gear._constraint, GEAR_JACC_OFFSET),
-                       doubles(self._space_ptr, SPACE_DT_OFFSET)])
+        impulses = ([_double_pointer(j._constraint, PIVOT_JACC_OFFSET) for j in self.pins]
+                    + [_double_pointer(self.gear._constraint, GEAR_JACC_OFFSET),
+                       _double_pointer(self._space_ptr, SPACE_DT_OFFSET)])
         loop = self.speed_loop
         constants = {"h_max": h_max, "dt_max": self.dt_max, "min_step": MIN_INTERNAL_STEP,
                      "wheel_mass": self.masses.wheel_mass, "radius": self.radius,
