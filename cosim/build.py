@@ -29,6 +29,10 @@ Each folder ``fmus/<package>/`` holding an FMU script ``<ClassName>.py`` becomes
    communication step of ``cosim.master``), are compiled in place too (``build_master``,
    by ``ensure_all`` and ``python -m cosim.build``); where they are missing the CSV is
    written by numpy.savetxt, with the same bytes, and the steps by the Python loop.
+7. The bytecode of the project's own modules (``cosim`` and the packages of ``fmus/``)
+   is written into their ``__pycache__`` where it is missing or stale
+   (``compile_sources``, by ``ensure_all`` and the runs), also where Python itself
+   writes none (PYTHONDONTWRITEBYTECODE).
 
 An FMU is rebuilt only when the SHA-256 of its sources (package files, fmus/common,
 this file, pythonfmu's version, the building interpreter, whether a win64 cross compiler
@@ -57,6 +61,8 @@ COMMON = FMU_SOURCES / "common"
 #: The master's C sources (cosim/*.c), compiled in place (build_master).
 MASTER_SOURCES = ROOT / "cosim"
 BUILD_DIR = ROOT / "build" / "fmus"
+#: The folders of the project's Python modules (compile_sources).
+PYTHON_SOURCES = (ROOT / "cosim", FMU_SOURCES)
 
 #: Third-party modules an FMU may import at run time, with their lower bounds.
 REQUIREMENTS = {"numpy": "numpy>=1.24", "scipy": "scipy>=1.10", "pymunk": "pymunk>=7.4"}
@@ -440,10 +446,27 @@ def build_master():
     return build_in_place(MASTER_SOURCES, _python_headers())
 
 
+def compile_sources():
+    """Write the bytecode of the project's modules (PYTHON_SOURCES) into their
+    __pycache__ where it is missing or older than the module (compileall, which compares
+    the modification times in seconds; time-based pycs, which Python checks against
+    their module's time and size at every import, as always). Python
+    writes them itself at the first import, except where it is told not to
+    (PYTHONDONTWRITEBYTECODE, as in many containers): there every run compiled them
+    anew, 0.1 s of the default run's start. Where a folder is not writable they are not
+    written (no message: the modules are then compiled at import, as without this).
+    About 10 ms where all are up to date."""
+    import compileall
+
+    for folder in PYTHON_SOURCES:
+        compileall.compile_dir(str(folder), quiet=2)
+
+
 def ensure_all(force=False):
-    """Build (where needed) every FMU and the master's library (build_master); returns
-    {FMU name: path}."""
+    """Build (where needed) every FMU and the master's library (build_master), and write
+    the modules' bytecode (compile_sources); returns {FMU name: path}."""
     build_master()
+    compile_sources()
     return {name: ensure_fmu(name, force) for name in fmu_scripts()}
 
 

@@ -1,5 +1,5 @@
 """What the project's commands share on the command line: checked seeds and output
-folders, and Ctrl-C.
+folders, Ctrl-C, and the process set-up before numpy is imported (single_threaded_blas).
 
 Every check here raises ``argparse.ArgumentTypeError`` (as an argparse ``type``: the
 parser prints one line and exits 2) or ValueError (the command prints ``error: ...``
@@ -24,6 +24,24 @@ MEMORY_SHARE = 0.5
 
 #: Exit status of a command stopped by Ctrl-C (128 + SIGINT, the shells' convention).
 EXIT_INTERRUPTED = 130
+
+#: The environment variable of OpenBLAS's thread count (numpy's wheels are built with it).
+BLAS_THREADS = "OPENBLAS_NUM_THREADS"
+
+
+def single_threaded_blas():
+    """Run numpy's OpenBLAS on one thread in this process and in the processes it starts
+    (the plot process, a sweep's workers), unless the user has set BLAS_THREADS. Call it
+    before numpy is imported: OpenBLAS starts its threads then.
+
+    At its start, each of OpenBLAS's threads waits busily for work before it sleeps: 0.1 s
+    of CPU time in every process that imports numpy (``python -c "import numpy"``: 0.42 s
+    of CPU against 0.30 s with one thread, measured on a 2-core machine), which on a
+    machine with few cores is taken from the run's other process. The runs never reach
+    the sizes where BLAS uses threads (their only matrix products are the landing
+    area's small ones), and a sweep runs one process per core already.
+    """
+    os.environ.setdefault(BLAS_THREADS, "1")
 
 
 class ArgumentParser(argparse.ArgumentParser):

@@ -28,13 +28,17 @@ from pathlib import Path
 if __package__ in (None, ""):  # run as a script: make the project importable
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from cosim import cli  # noqa: E402  (standard library only)
+
+cli.single_threaded_blas()  # before numpy's import here and in the plot process
+
 from cosim.plot_process import PlotProcess, started_early  # noqa: E402  (standard library only)
 
 #: The plots' process of ``python cosim/run.py``, started before the imports below, so
 #: that it imports matplotlib while this one imports the master and runs (take_plotter).
 EARLY_PLOTTER = started_early(sys.argv[1:]) if __name__ == "__main__" else None
 
-from cosim import cli, master, results  # noqa: E402
+from cosim import master, results  # noqa: E402
 from cosim.experiment.spec import RESERVED  # noqa: E402
 from cosim.ssp.rover import load_case, simulate_case  # noqa: E402
 from cosim.staging import staged  # noqa: E402
@@ -230,14 +234,15 @@ def check_record_size(case):
 
 def prepare(backend):
     """Build what the run needs before it starts (the FMUs, or the compiled parts of the
-    in-process models, and the CSV writer's library); RuntimeError naming the problem
-    (an environment error)."""
+    in-process models, the master's libraries and the modules' bytecode: cosim.build);
+    RuntimeError naming the problem (an environment error)."""
     from cosim import build
     try:
         if backend == "fmi":
             build.ensure_all()  # the master's library with the FMUs
         else:
             build.build_master()
+            build.compile_sources()
             if backend == "direct":
                 for script in build.fmu_scripts().values():
                     build.build_in_place(script.parent)

@@ -9,6 +9,7 @@ import venv
 import pytest
 from fmpy.validation import validate_fmu
 
+from cosim import build
 from cosim.build import ensure_all, ensure_fmu, fmu_scripts
 from cosim.fmi_host import FmuInstance
 from cosim.master import INSTANCES
@@ -188,3 +189,46 @@ def test_an_fmu_unzipped_anew_loads_its_modules_without_compiling_them(model):
                          capture_output=True, text=True, check=True,
                          env={**os.environ, "PYTHONDONTWRITEBYTECODE": "1"})
     assert out.stdout.strip().splitlines()[-1] == "[]"
+
+
+#: Imports the modules named in argv[2:] with argv[1] first on sys.path and prints the
+#: files under argv[1] that were compiled from source (COMPILES' counting).
+IMPORTS_COMPILING = COMPILES.split("from fmpy")[0] + textwrap.dedent("""
+    sys.path.insert(0, sys.argv[1])
+    import importlib
+    for name in sys.argv[2:]:
+        importlib.import_module(name)
+    print([p for p in compiled if p.startswith(sys.argv[1])])
+""")
+
+
+def _compiled_at_import(folder, *modules):
+    out = subprocess.run([sys.executable, "-c", IMPORTS_COMPILING, str(folder), *modules],
+                         capture_output=True, text=True, check=True,
+                         env={**os.environ, "PYTHONDONTWRITEBYTECODE": "1"})
+    return eval(out.stdout.strip().splitlines()[-1])
+
+
+def test_compile_sources_writes_the_bytecode_python_then_uses(tmp_path, monkeypatch):
+    """Where no bytecode is written (PYTHONDONTWRITEBYTECODE), the modules that
+    compile_sources compiled are imported without compiling; one changed after it is
+    compiled at import (its pyc is stale) until compile_sources runs again."""
+    package = tmp_path / "pkg"
+    package.mkdir()
+    (package / "__init__.py").write_text("")
+    (package / "mod.py").write_text("VALUE = 1\n")
+    assert len(_compiled_at_import(tmp_path, "pkg.mod")) == 2  # no pycs yet
+    monkeypatch.setattr(build, "PYTHON_SOURCES", (package,))
+    build.compile_sources()
+    assert _compiled_at_import(tmp_path, "pkg.mod") == []
+    (package / "mod.py").write_text("VALUE = 22\n")  # edited a second later: stale
+    later = (package / "mod.py").stat().st_mtime + 1
+    os.utime(package / "mod.py", (later, later))
+    assert _compiled_at_import(tmp_path, "pkg.mod") == [str(package / "mod.py")]
+    build.compile_sources()
+    assert _compiled_at_import(tmp_path, "pkg.mod") == []
+
+
+def test_after_ensure_all_the_run_modules_are_not_compiled_at_import():
+    ensure_all()
+    assert _compiled_at_import(build.ROOT, "cosim.master", "cosim.results", "cosim.run") == []

@@ -139,3 +139,40 @@ def test_fmu_failing_mid_run_is_reported_and_the_record_saved(tmp_path):
     assert summary["settings"] == {"wheels": {"soil.kphi": 2000.0, "soil.kc": 0.0}}
     assert "peak_az_g" not in summary
     assert sorted(p.name for p in tmp_path.iterdir()) == ["summary.json", "timeseries.csv"]
+
+
+#: Runs the module given as argv[1] as __main__ (with --help: it parses its command line
+#: and exits) and prints OPENBLAS_NUM_THREADS as it was when numpy was first imported.
+BLAS_AT_NUMPY = """
+import importlib.abc, os, runpy, sys
+seen = []
+class Watch(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path, target=None):
+        if name == "numpy" and not seen:
+            seen.append(os.environ.get("OPENBLAS_NUM_THREADS"))
+sys.meta_path.insert(0, Watch())
+sys.argv = [sys.argv[1], "--help"]
+try:
+    if sys.argv[0].endswith(".py"):
+        runpy.run_path(sys.argv[0], run_name="__main__")
+    else:
+        runpy.run_module(sys.argv[0], run_name="__main__", alter_sys=True)
+except SystemExit:
+    pass
+import numpy
+print(seen)
+"""
+
+
+@pytest.mark.parametrize("command", [str(ROOT / "cosim" / "run.py"), "cosim.experiment"])
+@pytest.mark.parametrize("user", [None, "2"])
+def test_commands_set_one_blas_thread_before_numpy_unless_the_user_chose(command, user):
+    """cosim.cli.single_threaded_blas runs before the commands import numpy (and start
+    the plot process or the workers, which inherit it); a user's own setting stays."""
+    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+    if user is not None:
+        env["OPENBLAS_NUM_THREADS"] = user
+    out = subprocess.run([sys.executable, "-c", BLAS_AT_NUMPY, command], capture_output=True,
+                         text=True, cwd=ROOT, env=env, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip().splitlines()[-1] == repr([user or "1"])

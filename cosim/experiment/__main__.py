@@ -26,11 +26,14 @@ import time
 from pathlib import Path
 
 from cosim import cli
-from cosim.experiment.execute import CaseRunner, ModelChanged, PoolError
-from cosim.experiment.index import Index, RunIndexError
-from cosim.experiment.spec import SpecError, load
-from cosim.experiment.sweep import (DEFAULT_OUT, INDEX_FILE, RUNS_DIR, SweepBusy, pending_runs,
-                                    run_sweep, write_report)
+
+cli.single_threaded_blas()  # before numpy's import here and in the workers
+
+from cosim.experiment.execute import CaseRunner, ModelChanged, PoolError  # noqa: E402
+from cosim.experiment.index import Index, RunIndexError  # noqa: E402
+from cosim.experiment.spec import SpecError, load  # noqa: E402
+from cosim.experiment.sweep import (  # noqa: E402
+    DEFAULT_OUT, INDEX_FILE, RUNS_DIR, SweepBusy, pending_runs, run_sweep, write_report)
 
 
 class ProgressBar:
