@@ -143,21 +143,53 @@ def _hash_pyc(name, source, tmp):
     return importlib.util.cache_from_source(name), pyc_file.read_bytes()
 
 
+#: source_hash's digests: {script: (the files' signature, digest)}.
+_SOURCE_HASHES = {}
+
+
 def source_hash(script):
-    """SHA-256 over everything an FMU is built from."""
+    """SHA-256 over everything an FMU is built from: the building interpreter (for
+    embedded_python.txt and Python.h), whether a win64 cross compiler is there, this
+    file, the package's files and fmus/common.
+
+    The files are read and hashed again only where one was added or removed or changed
+    its size or modification time since the last call in this process: a run asks for
+    the hashes a dozen times (the build check, the run's record, the model version), which
+    took 50 ms of each run's start and end."""
     import pythonfmu
 
-    # the FMU depends on the building interpreter (embedded_python.txt, Python.h) and on
-    # whether a win64 cross compiler is there
-    digest = hashlib.sha256(f"{pythonfmu.__version__} {sys.executable} {sys.version} "
-                            f"{win64_compiler()}".encode())
-    files = [Path(__file__).resolve()]
+    header = (f"{pythonfmu.__version__} {sys.executable} {sys.version} "
+              f"{win64_compiler()}")
+    files = {Path(__file__).resolve()}
     for folder in (script.parent, COMMON):
-        files += [p for p in folder.rglob("*")
-                  if p.is_file() and not _excluded(p.relative_to(folder))]
-    for path in sorted(set(files)):
+        files.update(p for p in folder.rglob("*")
+                     if p.is_file() and not _excluded(p.relative_to(folder)))
+    files = sorted(files)
+    signature = (header, *((str(path), path.stat().st_size, path.stat().st_mtime_ns)
+                           for path in files))
+    known = _SOURCE_HASHES.get(script)
+    if known is not None and known[0] == signature:
+        return known[1]
+    digest = hashlib.sha256(header.encode())
+    for path in files:
         digest.update(str(path.relative_to(ROOT)).encode())
         digest.update(path.read_bytes())
+    _SOURCE_HASHES[script] = signature, digest.hexdigest()
+    return digest.hexdigest()
+
+
+#: Sources of the master and the figures, hashed into the model version with the FMUs'.
+MODEL_MODULES = ("master.py", "fmi_host.py", "analysis.py", "results.py")
+
+
+def model_version():
+    """SHA-256 over the FMUs' source hashes and the master's modules (MODEL_MODULES):
+    the model version that a sweep's index and a run's summary.json record."""
+    digest = hashlib.sha256()
+    for name, script in sorted(fmu_scripts().items()):
+        digest.update(f"{name}:{source_hash(script)}".encode())
+    for module in MODEL_MODULES:
+        digest.update((ROOT / "cosim" / module).read_bytes())
     return digest.hexdigest()
 
 

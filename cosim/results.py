@@ -17,10 +17,7 @@ import ctypes
 import json
 import math
 import os
-import pickle
-import subprocess
 import sys
-import threading
 import traceback
 from pathlib import Path
 from types import SimpleNamespace

@@ -188,7 +188,7 @@ def run_record(case, backend, system=None, parameter_set=None):
     the FMUs' sources and the master's modules, as a sweep's index records it) and
     "rerun" (rerun_command).
     """
-    from cosim.experiment.execute import CaseRunner
+    from cosim.build import model_version
     soil = case.soil if case.soil is not None else next(iter(master.soil_codes()))
     ssp_record = None
     if system is not None:
@@ -199,7 +199,7 @@ def run_record(case, backend, system=None, parameter_set=None):
                          for inst, values in sorted(case.settings.items())},
             "backend": backend, "ssp": ssp_record,
             "fmus": fmu_versions(backend, system),
-            "model_version": CaseRunner("direct" if backend == "direct" else "fmi").version(),
+            "model_version": model_version(),
             "rerun": rerun_command(case, backend, system and system.path, parameter_set)}
 
 

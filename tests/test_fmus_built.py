@@ -5,6 +5,7 @@ import subprocess
 import sys
 import textwrap
 import venv
+from pathlib import Path
 
 import pytest
 from fmpy.validation import validate_fmu
@@ -232,3 +233,26 @@ def test_compile_sources_writes_the_bytecode_python_then_uses(tmp_path, monkeypa
 def test_after_ensure_all_the_run_modules_are_not_compiled_at_import():
     ensure_all()
     assert _compiled_at_import(build.ROOT, "cosim.master", "cosim.results", "cosim.run") == []
+
+
+def test_source_hash_follows_every_change_of_the_sources(tmp_path, monkeypatch):
+    """source_hash reads the files again where one changed its size or modification
+    time, or was added: an edit of the same size, a new file."""
+    monkeypatch.setattr(build, "ROOT", Path("/"))
+    monkeypatch.setattr(build, "COMMON", tmp_path / "common")
+    (tmp_path / "common").mkdir()
+    (tmp_path / "common" / "shared.py").write_text("A = 1\n")
+    (tmp_path / "pkg").mkdir()
+    script = tmp_path / "pkg" / "Model.py"
+    script.write_text("B = 1\n")
+    first = build.source_hash(script)
+    assert build.source_hash(script) == first
+    (tmp_path / "common" / "shared.py").write_text("A = 2\n")  # same size
+    later = script.stat().st_mtime + 1
+    os.utime(tmp_path / "common" / "shared.py", (later, later))
+    second = build.source_hash(script)
+    assert second != first
+    (tmp_path / "pkg" / "extra.py").write_text("")
+    assert build.source_hash(script) not in (first, second)
+    (tmp_path / "pkg" / "extra.py").unlink()
+    assert build.source_hash(script) == second

@@ -19,7 +19,6 @@ In both cases only the sweep's process writes the index; a worker writes the run
 returns its outcome.
 """
 import ctypes
-import hashlib
 import multiprocessing
 import os
 import signal
@@ -34,10 +33,6 @@ from pathlib import Path
 
 from cosim.experiment import spec as experiment_spec
 from cosim.staging import staged
-
-ROOT = Path(__file__).resolve().parents[2]
-#: Sources of the master and the figures, hashed into the model version with the FMUs'.
-MODEL_MODULES = ("master.py", "fmi_host.py", "analysis.py", "results.py")
 
 
 class PoolError(RuntimeError):
@@ -72,14 +67,9 @@ class CaseRunner:
         self.outputs = outputs
 
     def version(self):
-        """SHA-256 over the FMUs' source hashes and the master's modules."""
-        from cosim.build import fmu_scripts, source_hash
-        digest = hashlib.sha256()
-        for name, script in sorted(fmu_scripts().items()):
-            digest.update(f"{name}:{source_hash(script)}".encode())
-        for module in MODEL_MODULES:
-            digest.update((ROOT / "cosim" / module).read_bytes())
-        return digest.hexdigest()
+        """The model version (cosim.build.model_version)."""
+        from cosim.build import model_version
+        return model_version()
 
     def prepare(self):
         """Build the FMUs (once, before dispatch; each worker extracts them itself)."""

@@ -19,7 +19,6 @@ band edge (a plateau, as the SP-8023 curves themselves level off at low n); abov
 the band G continues as the power law tangent to the model in log-log
 coordinates at the upper band edge (continuous value and log-log slope).
 """
-import math
 from dataclasses import dataclass
 from functools import partial
 from typing import Callable
