@@ -26,6 +26,10 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from cosim import cli  # noqa: E402
+
+cli.single_threaded_blas()  # as python -m cosim.experiment does, before numpy's import
+
 from cosim.experiment.execute import CaseRunner, ModelChanged  # noqa: E402
 from cosim.experiment.index import Index  # noqa: E402
 from cosim.experiment.spec import parse  # noqa: E402
