@@ -51,6 +51,7 @@ import subprocess
 import sys
 import tempfile
 import zipfile
+from contextlib import contextmanager
 from pathlib import Path
 
 from lxml import etree
@@ -198,6 +199,46 @@ def import_sources():
     for path in (str(FMU_SOURCES), str(ROOT)):
         if path not in sys.path:
             sys.path.insert(0, path)
+
+
+def fmu_module_names():
+    """The top-level module names an FMU carries: its script's and its package's (its
+    folder in fmus/)."""
+    return {name for script in fmu_scripts().values()
+            for name in (script.stem, script.parent.name)}
+
+
+@contextmanager
+def borrowed_sources():
+    """A block that may import FMU scripts and packages from the source tree without the
+    process keeping them: the modules of fmu_module_names that the block imported are
+    taken out of sys.modules at its end (values the block took from them stay valid).
+
+    Python imports a name once per process: an FMU imports its package by the same name
+    as the source tree's (``wheel_soil``), so a master that had imported the source
+    tree's copy first would have its FMUs run that copy instead of the modules they
+    carry (an SSP archive's older FMUs the newer sources, for instance). The build
+    (build_fmu and pythonfmu's builder import the script and its package) and the
+    master's checks before a run (source_attribute) import the sources in such a block.
+    """
+    names = fmu_module_names()
+    before = set(sys.modules)
+    try:
+        yield
+    finally:
+        for added in set(sys.modules) - before:
+            if added.partition(".")[0] in names:
+                del sys.modules[added]
+
+
+def source_attribute(module, name):
+    """The attribute ``name`` of the module ``module`` of an FMU package (e.g.
+    ``source_attribute("wheel_soil.soils", "SOIL_SETS")``), from the source tree where
+    the process has not imported that package yet (borrowed_sources), else from the
+    copy it has imported (once an FMU has loaded its package: that FMU's)."""
+    import_sources()
+    with borrowed_sources():
+        return getattr(importlib.import_module(module), name)
 
 
 def load_model_class(script):
@@ -466,7 +507,8 @@ def ensure_fmu(name, force=False):
         fcntl.flock(lock, fcntl.LOCK_EX)
         digest = source_hash(scripts[name])
         if force or not dest.exists() or not stamp.exists() or stamp.read_text() != digest:
-            build_fmu(name, scripts[name], dest)
+            with borrowed_sources():
+                build_fmu(name, scripts[name], dest)
             stamp.write_text(digest)
     return dest
 

@@ -40,7 +40,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cosim.build import ensure_fmu, fmu_scripts, import_sources, load_model_class
+from cosim.build import ensure_fmu, fmu_scripts, load_model_class, source_attribute
 from cosim.fmi_host import FmuCallError, FmuInstance
 
 #: Surface names of the command line and their TerrainProfile codes.
@@ -658,8 +658,16 @@ class _CompiledSteps:
         return FmuCallError(handle.name, call, self._status.value, handle.messages()[first:])
 
 
+def run_in(case):
+    """The flat run-in before the section [m]: the case's terrain setting, else
+    TerrainProfile's default (terrain_profile.profile.DEFAULT_RUN_IN, read by
+    cosim.build.source_attribute)."""
+    return float(case.settings.get("terrain", {}).get(
+        "run_in", source_attribute("terrain_profile.profile", "DEFAULT_RUN_IN")))
+
+
 def soil_codes():
-    """{soil set name: soil.set code} of WheelSoil."""
-    import_sources()
-    from wheel_soil.soils import SOIL_SETS
-    return {name: code for code, name in enumerate(SOIL_SETS)}
+    """{soil set name: soil.set code} of WheelSoil (wheel_soil.soils.SOIL_SETS, read by
+    cosim.build.source_attribute)."""
+    return {name: code for code, name in
+            enumerate(source_attribute("wheel_soil.soils", "SOIL_SETS"))}

@@ -69,13 +69,13 @@ def spectrum_figures(result, mask, f, amp):
     v / lambda of the profile's wavelengths, from the section length down to two sample
     spacings, at the mean speed v. Amplitudes in g.
     """
-    from wheel_soil.geometry import GEOMETRY
-    from terrain_profile.profile import DEFAULT_RESOLUTION
+    from cosim.build import source_attribute
 
+    geometry = source_attribute("wheel_soil.geometry", "GEOMETRY")
     case = result.case
     wheels = ["wheels", "wheel1"]
     count = _setting(case, wheels, "vane.count",
-                     next(start for field, start, *_ in GEOMETRY if field == "vane_count"))
+                     next(start for field, start, *_ in geometry if field == "vane_count"))
     dt = float(case.step)
     omega = np.mean([np.mean(result[f"rover.wheel[{i}].omega"][mask]) for i in WHEELS])
     passing_hz = float(omega * count / (2.0 * np.pi))
@@ -92,7 +92,8 @@ def spectrum_figures(result, mask, f, amp):
     bounce_hz = (float(np.sqrt(stiffness * LUNAR_GRAVITY / load) / (2.0 * np.pi))
                  if stiffness > 0.0 and load > 0.0 else math.nan)
     speed = float(np.mean(result["rover.chassis.vx"][mask]))
-    resolution = _setting(case, ["terrain"], "resolution", DEFAULT_RESOLUTION)
+    resolution = _setting(case, ["terrain"], "resolution",
+                          source_attribute("terrain_profile.profile", "DEFAULT_RESOLUTION"))
     band = [speed / case.length, speed / (2.0 * resolution)]
     lines = analysis.spectral_lines(f, amp, vane_hz, bounce_hz)
     for line in lines:

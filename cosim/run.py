@@ -222,10 +222,7 @@ def check_record_size(case):
     The record has a row per communication point up to the master's time limit
     (cosim.master.simulate: 1.5 times the time to drive run-in and section at the
     commanded speed, plus 10 s)."""
-    master.import_sources()
-    from terrain_profile.profile import DEFAULT_RUN_IN
-    run_in = float(case.settings.get("terrain", {}).get("run_in", DEFAULT_RUN_IN))
-    seconds = 1.5 * (run_in + case.length) / (case.speed * master.MPH) + 10.0
+    seconds = 1.5 * (master.run_in(case) + case.length) / (case.speed * master.MPH) + 10.0
     rows = seconds / case.step
     cli.check_memory(rows * len(master.record_columns()) * 8,
                      f"the run's record of up to {rows:.3g} communication points",

@@ -131,3 +131,43 @@ def test_run_refuses_an_escaping_entry_and_writes_nothing_outside(standard_ssp, 
     assert proc.stderr == ("error: evil.ssp: entry 'resources/../../escaped.txt' climbs out of the "
                            "extraction folder ('..' in its path)\n")
     assert sorted(p.name for p in tmp_path.rglob("*")) == ["evil.ssp"]
+
+
+#: Runs ``python cosim/run.py`` with the arguments argv[1:] in this process and prints
+#: the files of the FMU packages' modules it holds after the run that are the source
+#: tree's (fmus/).
+SOURCE_MODULES_AFTER_RUN = """
+import runpy, sys
+from pathlib import Path
+root = Path.cwd()
+sys.argv = ["cosim/run.py", *sys.argv[1:]]
+try:
+    runpy.run_path(str(root / "cosim" / "run.py"), run_name="__main__")
+except SystemExit as exc:
+    assert not exc.code, exc.code
+packages = {"wheel_soil", "terrain_profile", "rover_planar", "WheelSoil", "TerrainProfile",
+            "RoverPlanar"}
+files = [getattr(module, "__file__", None) or "" for name, module in sys.modules.items()
+         if name.partition(".")[0] in packages]
+print(len(files), sorted(f for f in files if f.startswith(str(root / "fmus"))))
+"""
+
+
+@pytest.mark.parametrize("how", ["options", "ssp"])
+def test_the_fmus_of_a_run_run_the_modules_they_carry(tmp_path, how):
+    """Every module of the FMU packages in the process after a run (its FMUs', its
+    summary's) is one an FMU carries, none the source tree's: the master's checks before
+    the run read the sources without keeping their packages (source_attribute), so each
+    FMU imports its own (by the SSP, an archive's FMUs run their own code)."""
+    case = master.Case(surface="rough_mare", speed=400.0, length=0.2, step=standard_step())
+    if how == "ssp":
+        args = ["--ssp", str(write_ssp(tmp_path / "short.ssp", {"short": case})),
+                "--parameter-set", "short"]
+    else:
+        args = ["--surface", "rough_mare", "--speed", "400", "--length", "0.2"]
+    out = subprocess.run([sys.executable, "-c", SOURCE_MODULES_AFTER_RUN, *args, "--quiet",
+                          "--outputs", "data", "--out", str(tmp_path / "run")],
+                         capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert out.returncode == 0, out.stderr
+    count, source = out.stdout.strip().splitlines()[-1].split(" ", 1)
+    assert int(count) > 20 and source == "[]"

@@ -87,6 +87,4 @@ def nominal_stop_time(case):
     The rear wheel starts behind x = 0 and leaves the section later; the master runs
     until it has (see master.simulate), which a fixed stop time cannot express.
     """
-    from terrain_profile.profile import DEFAULT_RUN_IN
-    run_in = case.settings.get("terrain", {}).get("run_in", DEFAULT_RUN_IN)
-    return (run_in + case.length) / (case.speed * master.MPH)
+    return (master.run_in(case) + case.length) / (case.speed * master.MPH)
