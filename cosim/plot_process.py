@@ -7,9 +7,12 @@ The drawing itself is :func:`cosim.results.write_plots`, in the process.
 """
 import os
 import pickle
+import signal
 import subprocess
 import sys
 import threading
+import time
+import traceback
 
 #: The PNGs of a run, in the groups that PlotProcess draws in parallel (each group about
 #: 0.6 s on this machine).
@@ -24,7 +27,9 @@ class PlotProcess:
     the two groups of PLOT_GROUPS are then drawn in parallel beside the CSV that this
     process writes. Where the platform forks (FORK), one process imports
     matplotlib and, when the run arrives, forks a copy of itself for the second group
-    (draw_groups); elsewhere one process per group, each importing matplotlib.
+    (draw_groups); that process is itself a forked copy of this one (_Copy: no new
+    interpreter to start; a new Python where other threads run). Elsewhere one new
+    Python per group, each importing matplotlib.
 
     :meth:`send` hands a run over (a PlotRecord: the process does not import
     cosim.master), :meth:`wait` waits for its PNGs. A process that is never sent a run
@@ -44,7 +49,10 @@ class PlotProcess:
     without the interpreter's teardown. Timed inside one default run (load average 1):
     co-simulation done at 1.9 s, the process's imports at 1.8 to 2.0 s, the run read at
     2.1 to 2.4 s, the PNGs done 0.65 to 0.75 s later (1.0 to 1.2 s later without the
-    blank figures and with the teardown).
+    blank figures and with the teardown). Started as a forked copy instead of a new
+    Python, 8 rounds each in turn (load average 1.6 to 1.8): whole command median 2.02 s
+    against 2.26 s and 2.36 s against 2.48 s, CPU time 3.7 s against 4.2 s and 4.4 s
+    against 4.7 s.
     """
 
     #: os.nice increment of the plot processes.
@@ -74,14 +82,17 @@ class PlotProcess:
              "os._exit(0)  # done: without the interpreter's teardown (matplotlib's, 0.1 s)\n")
 
     def __init__(self):
-        shares = [PLOT_GROUPS] if self.FORK else [(names,) for names in PLOT_GROUPS]
-        self._processes = [
-            subprocess.Popen([sys.executable, "-c",
-                              self.CHILD.format(path=sys.path, groups=groups,
-                                                niceness=self.NICENESS)],
-                             stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
-                             stderr=subprocess.PIPE)
-            for groups in shares]
+        if self.FORK:
+            # a copy of this process: without a new interpreter's start (0.05 to 0.12 s of
+            # CPU time); not where other threads run, whose locks the copy would hold
+            code = self.CHILD.format(path=sys.path, groups=PLOT_GROUPS, niceness=self.NICENESS)
+            start = _Copy if threading.active_count() == 1 else _python
+            self._processes = [start(code)]
+        else:
+            self._processes = [
+                _python(self.CHILD.format(path=sys.path, groups=(names,),
+                                          niceness=self.NICENESS))
+                for names in PLOT_GROUPS]
         self._senders = []
 
     def send(self, result, figures, folder):
@@ -118,6 +129,74 @@ class PlotProcess:
                                 else f"exit status {process.returncode}")
         if failures:
             raise RuntimeError(f"the plots could not be drawn: {failures[0]}")
+
+
+def _python(code):
+    """``python -c code`` with its input and error output piped to this process."""
+    return subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.PIPE,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+
+
+class _Copy:
+    """A forked copy of this process that runs ``code`` as ``python -c code`` would (in
+    the interpreter and with the modules this process has started), its input and error
+    output piped to this process and its output discarded; with what PlotProcess uses of
+    a subprocess.Popen: stdin, stderr, wait, kill and returncode."""
+
+    def __init__(self, code):
+        child_in, self.stdin = os.pipe()
+        self.stderr, child_err = os.pipe()
+        sys.stdout.flush()  # else the copy would write this process's buffered text again
+        sys.stderr.flush()
+        self.pid = os.fork()
+        if self.pid == 0:
+            _run_copy(code, child_in, child_err)
+        os.close(child_in)
+        os.close(child_err)
+        self.stdin = os.fdopen(self.stdin, "wb")
+        self.stderr = os.fdopen(self.stderr, "rb")
+        self.returncode = None
+
+    def wait(self, timeout=None):
+        """The exit status (minus the signal that ended it); subprocess.TimeoutExpired
+        after ``timeout`` [s]."""
+        deadline = None if timeout is None else time.monotonic() + timeout
+        while self.returncode is None:
+            pid, status = os.waitpid(self.pid, 0 if deadline is None else os.WNOHANG)
+            if pid:
+                self.returncode = os.waitstatus_to_exitcode(status)
+            elif time.monotonic() > deadline:
+                raise subprocess.TimeoutExpired(f"plot process {self.pid}", timeout)
+            else:
+                time.sleep(0.01)
+        return self.returncode
+
+    def kill(self):
+        if self.returncode is None:
+            os.kill(self.pid, signal.SIGKILL)
+
+
+def _run_copy(code, child_in, child_err):
+    """The forked copy of _Copy: ``code`` on the pipes, then the end, never a return into
+    the code that forked."""
+    status = 1
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        for fd, std in ((child_in, 0), (devnull, 1), (child_err, 2)):
+            os.dup2(fd, std)
+        os.closerange(3, os.sysconf("SC_OPEN_MAX") if hasattr(os, "sysconf") else 256)
+        sys.stdin = open(0, closefd=False)
+        sys.stdout = open(1, "w", closefd=False)
+        sys.stderr = open(2, "w", closefd=False)
+        exec(compile(code, "<plot process>", "exec"), {"__name__": "__main__"})
+        status = 0
+    except SystemExit as exc:
+        status = exc.code if isinstance(exc.code, int) else 1
+    except BaseException:
+        traceback.print_exc()
+    finally:
+        sys.stderr.flush()
+        os._exit(status)
 
 
 def _write_input(stream, data):

@@ -2,6 +2,7 @@
 import os
 import subprocess
 import sys
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -179,3 +180,49 @@ def test_summary_json_is_strict_json_with_undefined_figures_as_null(tmp_path):
     written = json.loads((tmp_path / "summary.json").read_text(), parse_constant=refuse)
     assert written["spectrum"]["bounce_mode_hz"] is None
     assert written["peak_az_g"] == figures["peak_az_g"]
+
+
+def test_the_plot_process_is_a_copy_of_a_process_without_other_threads(tmp_path,
+                                                                        monkeypatch):
+    """Where the platform forks, the plot process is a forked copy of this process (no
+    new interpreter to start), and a new Python where other threads run (the copy would
+    hold their locks); both draw the run."""
+    from cosim import plot_process
+    if not PlotProcess.FORK:
+        pytest.skip("the platform does not fork")
+    result = synthetic_result()
+    figures = results.summary(result)
+    release = threading.Event()
+    for busy in (False, True):
+        if busy:
+            waiting = threading.Thread(target=release.wait)
+            waiting.start()
+        elif threading.active_count() > 1:
+            pytest.skip("other threads run in the test process")
+        plotter = LightPlotProcess()
+        (started,) = plotter._processes
+        assert isinstance(started, subprocess.Popen) == busy
+        assert isinstance(started, plot_process._Copy) == (not busy)
+        plotter.send(result, figures, tmp_path)
+        plotter.wait()
+        assert sorted(p.name for p in tmp_path.glob("*.png")) == sorted(results.PLOTS)
+        for png in tmp_path.glob("*.png"):
+            png.unlink()
+    release.set()
+    waiting.join()
+
+
+def test_a_copy_that_is_never_sent_a_run_ends_and_one_killed_reports_its_signal():
+    from cosim import plot_process
+    if not PlotProcess.FORK:
+        pytest.skip("the platform does not fork")
+    code = "import sys\nsys.stdin.buffer.read()\nprint('x', file=sys.stderr)\n"
+    copy = plot_process._Copy(code)
+    with pytest.raises(subprocess.TimeoutExpired):
+        copy.wait(timeout=0.2)
+    copy.stdin.close()
+    assert copy.wait(timeout=60) == 0
+    assert copy.stderr.read() == b"x\n"
+    killed = plot_process._Copy(code)
+    killed.kill()
+    assert killed.wait(timeout=60) == -9
