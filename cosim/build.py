@@ -166,8 +166,8 @@ def source_hash(script):
         files.update(p for p in folder.rglob("*")
                      if p.is_file() and not _excluded(p.relative_to(folder)))
     files = sorted(files)
-    signature = (header, *((str(path), path.stat().st_size, path.stat().st_mtime_ns)
-                           for path in files))
+    signature = (header, *((str(path), stat.st_size, stat.st_mtime_ns)
+                           for path, stat in ((path, path.stat()) for path in files)))
     known = _SOURCE_HASHES.get(script)
     if known is not None and known[0] == signature:
         return known[1]

@@ -144,8 +144,8 @@ class _Copy:
     a subprocess.Popen: stdin, stderr, wait, kill and returncode."""
 
     def __init__(self, code):
-        child_in, self.stdin = os.pipe()
-        self.stderr, child_err = os.pipe()
+        child_in, to_child = os.pipe()
+        from_child, child_err = os.pipe()
         sys.stdout.flush()  # else the copy would write this process's buffered text again
         sys.stderr.flush()
         self.pid = os.fork()
@@ -153,8 +153,8 @@ class _Copy:
             _run_copy(code, child_in, child_err)
         os.close(child_in)
         os.close(child_err)
-        self.stdin = os.fdopen(self.stdin, "wb")
-        self.stderr = os.fdopen(self.stderr, "rb")
+        self.stdin = os.fdopen(to_child, "wb")
+        self.stderr = os.fdopen(from_child, "rb")
         self.returncode = None
 
     def wait(self, timeout=None):
@@ -184,7 +184,8 @@ def _run_copy(code, child_in, child_err):
         devnull = os.open(os.devnull, os.O_WRONLY)
         for fd, std in ((child_in, 0), (devnull, 1), (child_err, 2)):
             os.dup2(fd, std)
-        os.closerange(3, os.sysconf("SC_OPEN_MAX") if hasattr(os, "sysconf") else 256)
+        # and the other pipes this process holds: another copy would never see its input end
+        os.closerange(3, os.sysconf("SC_OPEN_MAX"))
         sys.stdin = open(0, closefd=False)
         sys.stdout = open(1, "w", closefd=False)
         sys.stderr = open(2, "w", closefd=False)
