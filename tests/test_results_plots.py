@@ -2,7 +2,6 @@
 import os
 import subprocess
 import sys
-import threading
 from pathlib import Path
 
 import numpy as np
@@ -182,34 +181,40 @@ def test_summary_json_is_strict_json_with_undefined_figures_as_null(tmp_path):
     assert written["peak_az_g"] == figures["peak_az_g"]
 
 
-def test_the_plot_process_is_a_copy_of_a_process_without_other_threads(tmp_path,
-                                                                        monkeypatch):
-    """Where the platform forks, the plot process is a forked copy of this process (no
-    new interpreter to start), and a new Python where other threads run (the copy would
-    hold their locks); both draw the run."""
-    from cosim import plot_process
+#: Draws the synthetic run's PNGs into argv[1] with a LightPlotProcess made in a process
+#: where argv[2] other threads run; prints the kind of its process and the PNGs.
+IN_A_PROCESS_WITH_THREADS = """
+import sys, threading
+sys.path.insert(0, "tests")
+from test_results_plots import LightPlotProcess, synthetic_result
+from cosim import results
+release = threading.Event()
+waiting = [threading.Thread(target=release.wait) for _ in range(int(sys.argv[2]))]
+for thread in waiting:
+    thread.start()
+plotter = LightPlotProcess()
+(started,) = plotter._processes
+result = synthetic_result()
+plotter.send(result, results.summary(result), sys.argv[1])
+plotter.wait()
+release.set()
+import pathlib
+print(type(started).__name__, sorted(p.name for p in pathlib.Path(sys.argv[1]).glob("*.png")))
+"""
+
+
+@pytest.mark.parametrize("threads, kind", [(0, "_Copy"), (1, "Popen")])
+def test_the_plot_process_is_a_copy_of_a_process_without_other_threads(tmp_path, threads,
+                                                                        kind):
+    """Where the platform forks, the plot process is a forked copy of the run's process
+    (no new interpreter to start), and a new Python where other threads run (the copy
+    would hold their locks); both draw the run."""
     if not PlotProcess.FORK:
         pytest.skip("the platform does not fork")
-    result = synthetic_result()
-    figures = results.summary(result)
-    release = threading.Event()
-    for busy in (False, True):
-        if busy:
-            waiting = threading.Thread(target=release.wait)
-            waiting.start()
-        elif threading.active_count() > 1:
-            pytest.skip("other threads run in the test process")
-        plotter = LightPlotProcess()
-        (started,) = plotter._processes
-        assert isinstance(started, subprocess.Popen) == busy
-        assert isinstance(started, plot_process._Copy) == (not busy)
-        plotter.send(result, figures, tmp_path)
-        plotter.wait()
-        assert sorted(p.name for p in tmp_path.glob("*.png")) == sorted(results.PLOTS)
-        for png in tmp_path.glob("*.png"):
-            png.unlink()
-    release.set()
-    waiting.join()
+    out = subprocess.run([sys.executable, "-c", IN_A_PROCESS_WITH_THREADS, str(tmp_path),
+                          str(threads)], capture_output=True, text=True, check=True,
+                         cwd=ROOT, timeout=300)
+    assert out.stdout.strip().splitlines()[-1] == f"{kind} {sorted(results.PLOTS)}"
 
 
 def test_a_copy_that_is_never_sent_a_run_ends_and_one_killed_reports_its_signal():
