@@ -108,10 +108,13 @@ class PlotProcess:
             sender.start()
 
     def cancel(self):
-        """End the processes of a run that draws no plots (they have not been sent one)."""
+        """End the processes: of a run that draws no plots, or that failed or was stopped
+        before its plots were drawn (nothing changes for processes that have ended)."""
         for process in self._processes:
-            process.kill()
-            process.wait()
+            _end(process)
+        for sender in self._senders:  # its write fails once the process has ended
+            sender.join()
+        for process in self._processes:
             process.stdin.close()
             process.stderr.close()
 
@@ -132,16 +135,33 @@ class PlotProcess:
 
 
 def _python(code):
-    """``python -c code`` with its input and error output piped to this process."""
+    """``python -c code`` with its input and error output piped to this process, in a
+    process group of its own (_end)."""
     return subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.PIPE,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                            start_new_session=True)
+
+
+def _end(process):
+    """End a plot process that has not ended (SIGKILL) with the copies it has forked for
+    its groups (draw_groups), which are in its process group where the platform has
+    them; then reap it. A process reaped before is left alone (its number may be
+    another's by now)."""
+    if process.returncode is None and hasattr(os, "killpg"):
+        try:
+            os.killpg(process.pid, signal.SIGKILL)
+        except ProcessLookupError:  # the group has ended
+            pass
+    process.kill()
+    process.wait()
 
 
 class _Copy:
     """A forked copy of this process that runs ``code`` as ``python -c code`` would (in
-    the interpreter and with the modules this process has started), its input and error
-    output piped to this process and its output discarded; with what PlotProcess uses of
-    a subprocess.Popen: stdin, stderr, wait, kill and returncode."""
+    the interpreter and with the modules this process has started), in a process group
+    of its own, its input and error output piped to this process and its output
+    discarded; with what PlotProcess uses of a subprocess.Popen: stdin, stderr, wait,
+    kill and returncode."""
 
     def __init__(self, code):
         child_in, to_child = os.pipe()
@@ -151,6 +171,10 @@ class _Copy:
         self.pid = os.fork()
         if self.pid == 0:
             _run_copy(code, child_in, child_err)
+        try:
+            os.setpgid(self.pid, self.pid)  # as the copy does: whichever comes first
+        except (PermissionError, ProcessLookupError):  # the copy did it, or has ended
+            pass
         os.close(child_in)
         os.close(child_err)
         self.stdin = os.fdopen(to_child, "wb")
@@ -181,6 +205,7 @@ def _run_copy(code, child_in, child_err):
     the code that forked."""
     status = 1
     try:
+        os.setpgid(0, 0)  # a process group of its own, with the copies it forks (_end)
         devnull = os.open(os.devnull, os.O_WRONLY)
         for fd, std in ((child_in, 0), (devnull, 1), (child_err, 2)):
             os.dup2(fd, std)

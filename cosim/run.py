@@ -367,6 +367,14 @@ def _run(args, case, backend, system, parameter_set, folder, flag):
     prepare(backend)
     # the plots' process imports matplotlib while the co-simulation runs
     plotter = take_plotter(args.outputs)
+    try:
+        return _run_with(plotter, args, case, backend, system, parameter_set, folder, flag)
+    finally:  # a run that failed or was stopped leaves no plots' process behind
+        if plotter is not None:
+            plotter.cancel()
+
+
+def _run_with(plotter, args, case, backend, system, parameter_set, folder, flag):
     update, bar = _progress_bar(args.quiet)
 
     def progress(k, n):

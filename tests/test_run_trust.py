@@ -16,6 +16,17 @@ def run(*args, cwd=None, **kwargs):
                           cwd=cwd, timeout=600, **kwargs)
 
 
+def alone(proc):
+    """True where no process is left of the run ``proc`` (started with
+    start_new_session=True: its session's processes, the plots' included)."""
+    import os
+    try:
+        os.killpg(proc.pid, 0)
+    except ProcessLookupError:
+        return True
+    return False
+
+
 def one_line_error(proc, code=2):
     assert proc.returncode == code, proc.stderr
     assert "Traceback" not in proc.stderr
@@ -88,8 +99,12 @@ def test_failed_run_replaces_the_earlier_run_whole(tmp_path):
     out = tmp_path / "out"
     assert run(*SHORT, "--direct", "--out", out).returncode == 0
     assert (out / "acceleration.png").exists() and summary_of(out)["status"] == "done"
-    proc = run(*SHORT, "--direct", *SINKS, "--out", out)
-    assert proc.returncode == 1, proc.stderr
+    proc = subprocess.Popen(RUN + [*SHORT, "--direct", *SINKS, "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    stderr = proc.communicate(timeout=600)[1]
+    assert proc.returncode == 1, stderr
+    assert alone(proc)  # its plots' process ended with it
     assert summary_of(out)["status"] == "failed" and not summary_of(out)["complete"]
     assert sorted(p.name for p in out.iterdir()) == ["summary.json", "timeseries.csv"]
     assert leftovers(tmp_path) == []
@@ -225,13 +240,14 @@ def test_ctrl_c_says_interrupted_keeps_the_earlier_run_and_exits_130(tmp_path):
     out = tmp_path / "out"
     out.mkdir()
     (out / "summary.json").write_text('{"earlier": true}')
-    proc = subprocess.Popen(RUN + ["--length", "40", "--speed", "100", "--quiet", "--out",
+    proc = subprocess.Popen(RUN + ["--length", "80", "--speed", "100", "--quiet", "--out",
                                    str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
-    time.sleep(6.0)  # the FMUs are loaded and stepping
+                            text=True, start_new_session=True)
+    time.sleep(6.0)  # the FMUs are loaded and stepping (the run takes 9 s or more)
     proc.send_signal(signal.SIGINT)
     stdout, stderr = proc.communicate(timeout=120)
     assert proc.returncode == 130, stderr
+    assert alone(proc)  # its plots' process ended with it
     assert stderr.startswith("interrupted: ") and stderr.count("\n") == 1, stderr
     assert "Traceback" not in stderr and "fatal" not in stderr
     assert summary_of(out) == {"earlier": True} and leftovers(tmp_path) == []
