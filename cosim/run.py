@@ -4,8 +4,9 @@ Drives the planar half-rover over one surface at one speed with the three FMUs c
 by the master (see docs/architecture.md) and writes, into the output folder:
 timeseries.csv, summary.json and the PNG plots acceleration, spectrum, profile, forces
 (``--outputs data``: no plots; ``--outputs summary``: summary.json only). The plots are
-drawn by a second Python process, started first so that it imports matplotlib while this
-one imports the master and runs (cosim.plot_process).
+drawn by a second process (a forked copy of this one where the platform forks, else a new
+Python), started first so that it imports matplotlib while this one imports the master
+and runs (cosim.plot_process).
 
 The output folder is ``--out DIR``, or by default
 ``results/<surface>-<speed>mh-seed<seed>-<key>``, the key being the first 12 hex digits
