@@ -37,9 +37,10 @@ def single_threaded_blas():
     At its start, each of OpenBLAS's threads waits busily for work before it sleeps: 0.1 s
     of CPU time in every process that imports numpy (``python -c "import numpy"``: 0.42 s
     of CPU against 0.30 s with one thread, measured on a 2-core machine), which on a
-    machine with few cores is taken from the run's other process. The runs never reach
-    the sizes where BLAS uses threads (their only matrix products are the landing
-    area's small ones), and a sweep runs one process per core already.
+    machine with few cores is taken from the run's other process. The runs gain nothing
+    from BLAS threads: their largest linear algebra, the Cholesky factor of the landing
+    area's fBm lattice at its largest (1023 x 1023), took 147 ms on one thread against
+    151 ms on two; and a sweep runs one process per core already.
     """
     os.environ.setdefault(BLAS_THREADS, "1")
 
