@@ -256,3 +256,42 @@ def test_source_hash_follows_every_change_of_the_sources(tmp_path, monkeypatch):
     assert build.source_hash(script) not in (first, second)
     (tmp_path / "pkg" / "extra.py").unlink()
     assert build.source_hash(script) == second
+
+
+#: Imports the wheel_soil package from argv[2] (a copy of the source tree's, at the front
+#: of sys.path), then runs the WheelSoil FMU argv[1] and prints its log.
+FOREIGN_PACKAGE = textwrap.dedent("""
+    import sys
+    sys.path.insert(0, sys.argv[2])
+    import wheel_soil.bekker
+    import wheel_soil.WheelSoil  # the script as a module of the package: not the FMU's
+    from cosim.fmi_host import FmuInstance
+    fmu = FmuInstance(sys.argv[1], "wheel")
+    fmu.initialize()
+    print(fmu.messages)
+""")
+
+
+@pytest.mark.parametrize("edited", [False, True])
+def test_an_fmu_warns_where_the_process_runs_other_modules_of_its_name(tmp_path, edited):
+    """A process that imported a wheel_soil package before the WheelSoil FMU has the FMU
+    run that package's modules: the FMU warns where they differ from its own copy (an
+    edited bekker.py), and says nothing where they are the same (the source tree it was
+    built from) or are none it carries (wheel_soil.WheelSoil: the FMU carries its script
+    as WheelSoil)."""
+    import shutil
+    copy = tmp_path / "elsewhere"
+    shutil.copytree(build.FMU_SOURCES / "wheel_soil", copy / "wheel_soil", symlinks=False,
+                    ignore=shutil.ignore_patterns("__pycache__", "*.so", "reference"))
+    if edited:
+        with open(copy / "wheel_soil" / "bekker.py", "a") as source:
+            source.write("# edited\n")
+    out = subprocess.run([sys.executable, "-c", FOREIGN_PACKAGE, str(ensure_fmu("WheelSoil")),
+                          str(copy)], capture_output=True, text=True, check=True,
+                         cwd=build.ROOT)
+    log = out.stdout.strip().splitlines()[-1]
+    if edited:
+        assert "[warning] this process imported wheel_soil/bekker.py before this FMU" in log
+        assert "wheel_soil/contact.py" not in log  # the same as the FMU's, not imported
+    else:
+        assert "before this FMU" not in log, log

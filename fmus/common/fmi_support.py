@@ -35,6 +35,7 @@ import ctypes
 import math
 import os
 import struct
+import sys
 import traceback
 from abc import abstractmethod
 from operator import itemgetter
@@ -63,6 +64,41 @@ KIND_READ, KIND_WRITE, KIND_FEED = 1, 2, 4
 #: The environment variable that turns the fast Real access off when it is "0" (every
 #: fmi2GetReal and fmi2SetReal then goes through pythonfmu into Python, as without it).
 FAST_SWITCH = "LUNAR_FMU_FAST_ACCESS"
+
+
+def foreign_modules(resources, names):
+    """The modules of the top-level ``names`` (an FMU's script module and its package) that
+    the FMU carries in its ``resources`` folder, but that this process imported from
+    elsewhere with another source, as paths relative to that folder
+    (["wheel_soil/bekker.py"]).
+
+    An FMU imports its modules by name, so a process that imported a module of that name
+    before (a source tree, another build of the FMU) has the FMU run that module. One of
+    the same source is harmless, and one the FMU does not carry is not one it imports;
+    this finds the others.
+    """
+    resources = Path(resources).resolve()
+    found = []
+    for name, module in list(sys.modules.items()):
+        file = getattr(module, "__file__", None)
+        if name.partition(".")[0] not in names or file is None:
+            continue
+        file = Path(file).resolve()
+        if resources in file.parents:
+            continue
+        relative = Path(*name.split("."))
+        relative = relative / "__init__.py" if file.name == "__init__.py" else \
+            relative.with_suffix(".py")
+        own = resources / relative
+        if not own.is_file():  # not one of the FMU's modules
+            continue
+        try:
+            same = own.read_bytes() == file.read_bytes()
+        except OSError:  # its file is gone: not the FMU's source
+            same = False
+        if not same:
+            found.append(relative.as_posix())
+    return sorted(found)
 
 
 class FmuError(Exception):
@@ -588,6 +624,14 @@ class LunarSlave(Fmi2Slave):
     def enter_initialization_mode(self):
         self._initializing = True
         self._stale = True
+        if self.in_fmi:
+            foreign = foreign_modules(self.resources,
+                                      {type(self).__module__, __name__.partition(".")[0]})
+            if foreign:
+                self.warn(f"this process imported {', '.join(foreign)} before this FMU, "
+                          "from outside its resources and unlike the FMU's own copy: the FMU "
+                          "runs those modules (Python imports a module once per process); "
+                          "load it in a process that has not imported them")
 
     def _initialize(self):
         self.check_parameters()
