@@ -166,8 +166,9 @@ class _Copy:
     def __init__(self, code):
         child_in, to_child = os.pipe()
         from_child, child_err = os.pipe()
-        sys.stdout.flush()  # else the copy would write this process's buffered text again
-        sys.stderr.flush()
+        for stream in (sys.stdout, sys.stderr):  # None where the stream is closed
+            if stream is not None:  # else the copy would write the buffered text again
+                stream.flush()
         self.pid = os.fork()
         if self.pid == 0:
             _run_copy(code, child_in, child_err)

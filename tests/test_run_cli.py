@@ -176,3 +176,18 @@ def test_commands_set_one_blas_thread_before_numpy_unless_the_user_chose(command
                          text=True, cwd=ROOT, env=env, timeout=120)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip().splitlines()[-1] == repr([user or "1"])
+
+
+@pytest.mark.parametrize("closed", ["1", "2"])
+def test_a_run_with_a_closed_output_stream_writes_its_results(tmp_path, closed):
+    """With its standard output or error closed (Python's sys.stdout or sys.stderr is
+    then None), the run and its plots' process still write every file."""
+    out = tmp_path / "run"
+    proc = subprocess.run(["sh", "-c", f'exec "$0" "$@" {closed}>&-', *RUN, "--surface",
+                           "rough_mare", "--length", "1", "--speed", "400", "--quiet",
+                           "--out", str(out)], capture_output=closed != "1", text=True,
+                          timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    assert sorted(p.name for p in out.iterdir()) == sorted(
+        ["timeseries.csv", "summary.json", "acceleration.png", "spectrum.png", "profile.png",
+         "forces.png"])
