@@ -25,7 +25,7 @@ Each folder ``fmus/<package>/`` holding an FMU script ``<ClassName>.py`` becomes
    twin (see rover_planar/rover_native.py). For in-process use they are compiled in
    place in the source tree (``build_in_place``, git-ignored).
 6. The master's own C sources, ``cosim/csv_rows.c`` (the row formatter of
-   ``cosim.results.write_csv``) and ``cosim/master_loop.c`` (the FMI calls of one
+   ``cosim.results.TableWriter``) and ``cosim/master_loop.c`` (the FMI calls of one
    communication step of ``cosim.master``), are compiled in place too (``build_master``,
    by ``ensure_all`` and ``python -m cosim.build``); where they are missing the CSV is
    written by numpy.savetxt, with the same bytes, and the steps by the Python loop.

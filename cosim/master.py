@@ -43,6 +43,7 @@ import numpy as np
 from cosim import cli
 from cosim.build import ensure_fmu, fmu_scripts, load_model_class, source_attribute
 from cosim.fmi_host import FmuCallError, FmuInstance
+from cosim.outputs.stats import RECORD_CHUNK
 
 #: Surface names of the command line and their TerrainProfile codes.
 SURFACES = {"flat": 0, "smooth_mare": 1, "rough_mare": 2, "rough_upland": 3,
@@ -400,18 +401,48 @@ class DirectBackend:
 # -- the run ---------------------------------------------------------------------------
 @dataclass
 class Result:
-    """Time series of one run: ``data[:, j]`` is column ``columns[j]``; ``complete``:
-    the rear wheel passed the end of the profile (not when the run stopped at its time
-    limit or failed)."""
+    """Time series of one run: ``data[:, j]`` is column ``columns[j]`` (None where the
+    record was streamed out, not kept: simulate's ``record``); ``complete``: the rear
+    wheel passed the end of the profile (not when the run stopped at its time limit or
+    failed); ``stats``: what the record gathered as it went (a
+    cosim.outputs.stats.RunStats, or None)."""
     case: Case
     columns: list
     data: np.ndarray
     profile_start: float
     profile_end: float
     complete: bool = True
+    stats: object = None
 
     def __getitem__(self, name):
+        if self.data is None:
+            raise ValueError(f"the run's record was streamed out, not kept: no column {name!r} "
+                             "in memory (read it from the run's time series file)")
         return self.data[:, self.columns.index(name)]
+
+
+class KeptRecord:
+    """The record of a run kept whole in memory: simulate's default ``record``.
+
+    A record is what simulate hands the rows to: ``open(columns, n_max, start, end)``
+    (its column names, "time" first; the most rows the run can have; the analysis
+    window's start and the profile's end [m]), then ``write(block)`` for each chunk of
+    rows (a 2-D float64 array, columns in that order; at most RECORD_CHUNK rows; it is
+    not kept by the master), then ``close()``, also after a failure; its ``data`` (the
+    whole record, or None) and ``stats`` (or None) go into the Result."""
+
+    stats = None
+
+    def open(self, columns, n_max, start, end):
+        self.data = np.empty((n_max, len(columns)))
+        self._rows = 0
+
+    def write(self, block):
+        self.data[self._rows:self._rows + len(block)] = block
+        self._rows += len(block)
+
+    def close(self):
+        self.data = self.data[:self._rows]
 
 
 def _check_settings(handles, params):
@@ -425,17 +456,36 @@ def _check_settings(handles, params):
                 cli.check_fmi_integer(f"{name}.{var}", value)
 
 
-def check_record_size(case):
-    """ValueError if the run's record would not fit in the memory (cli.check_memory).
+#: The most communication steps a run may have (the master's time limit over the step):
+#: 2^31, about 7 hours of co-simulation on this machine (11 microseconds a step). The
+#: record streams out (simulate's ``record``), so memory sets no limit; this refuses a
+#: case whose run could not end in reasonable time (a speed of 0.001 m/h, a 1e9 m
+#: section), before any work.
+MAX_STEPS = 2 ** 31
 
-    The record has a row per communication point up to the master's time limit
-    (simulate: 1.5 times the time to drive run-in and section at the commanded speed,
-    plus 10 s)."""
-    seconds = 1.5 * (run_in(case) + case.length) / (case.speed * MPH) + 10.0
-    rows = seconds / case.step
-    cli.check_memory(rows * len(record_columns()) * 8,
-                     f"the run's record of up to {rows:.3g} communication points",
-                     "raise --speed or --step, or shorten --length")
+
+def time_limit(case, start=None):
+    """The master's time limit of ``case`` [s] (simulate's default ``max_time``): 1.5
+    times the time to drive from ``start`` (default: the rear wheel at x = 0) to the end
+    of the section at the commanded speed, plus 10 s of start-up."""
+    end = run_in(case) + case.length
+    return 1.5 * (end - (0.0 if start is None else start)) / (case.speed * MPH) + 10.0
+
+
+def nominal_rows(case):
+    """Rows of the record of ``case`` driven at its commanded speed from x = 0 to the
+    end of the section (the run's own length may differ with the slip)."""
+    return (run_in(case) + case.length) / (case.speed * MPH) / case.step
+
+
+def check_run_size(case):
+    """ValueError if the run of ``case`` could take more than MAX_STEPS communication
+    steps (time_limit over the step)."""
+    steps = time_limit(case) / case.step
+    if steps > MAX_STEPS:
+        raise ValueError(f"the run of up to {steps:.3g} communication steps is longer than "
+                         f"a run may be ({MAX_STEPS:.3g} steps, about 7 hours here): raise "
+                         "--speed or --step, or shorten --length")
 
 
 def record_columns():
@@ -447,12 +497,15 @@ def record_columns():
     return cols
 
 
-def simulate(case, backend=None, progress=None, max_time=None):
+def simulate(case, backend=None, progress=None, max_time=None, record=None):
     """Run ``case``; returns a Result.
 
     The run ends when the rear wheel has passed the end of the profile, or at
     ``max_time`` [s] (default: 1.5 times the time to drive the profile at the commanded
-    speed, plus 10 s of start-up).
+    speed, plus 10 s of start-up). ``record``: where the rows go as the run makes them
+    (KeptRecord, the default, keeps them all; cosim.outputs.record.StreamedRecord writes
+    them to files and keeps what the summary and plots need, in a memory that does not
+    grow with the run's length).
     """
     backend = backend or FmiBackend()
     params = case.parameters(soil_codes())
@@ -461,13 +514,13 @@ def simulate(case, backend=None, progress=None, max_time=None):
         for name, fmu_name in INSTANCES.items():
             handles[name] = backend.instance(name, fmu_name)
         _check_settings(handles, params)
-        return _run(case, handles, params, progress, max_time)
+        return _run(case, handles, params, progress, max_time, record)
     finally:
         for handle in handles.values():
             handle.close()
 
 
-def _run(case, handles, params, progress, max_time):
+def _run(case, handles, params, progress, max_time, record):
     terrain, rover = handles["terrain"], handles["rover"]
     wheels = [handles[f"wheel{i}"] for i in WHEELS]
     h = case.step
@@ -541,16 +594,30 @@ def _run(case, handles, params, progress, max_time):
     run_in, length = (float(v) for v in terrain.getter(("run_in", "length"))())
     start, end = run_in, run_in + length
     if max_time is None:
-        max_time = 1.5 * (end - float(line[rear_x])) / (case.speed * MPH) + 10.0
+        max_time = time_limit(case, float(line[rear_x]))
     n_max = int(math.ceil(max_time / h))
     columns = record_columns()
-    raw = np.empty((n_max + 1, width))
+    # the record's lines, a chunk of them at a time: line k is raw[k - given], where
+    # ``given`` lines have gone to the record
+    raw = np.empty((min(RECORD_CHUNK, n_max + 1), width))
+    record = KeptRecord() if record is None else record
+    record.open(columns, n_max + 1, start, end)
+    given = 0
+
+    def give(rows):
+        """Hand lines ``given`` to ``rows`` over to the record."""
+        nonlocal given
+        block = np.empty((rows - given, len(columns)))
+        block[:, 0] = np.arange(given, rows) * h
+        block[:, 1:] = raw[:rows - given, record_pick]
+        record.write(block)
+        given = rows
 
     def result(rows, complete):
-        data = np.empty((rows, len(columns)))
-        data[:, 0] = np.arange(rows) * h
-        data[:, 1:] = raw[:rows, record_pick]
-        return Result(case, columns, data, start, end, complete)
+        if rows > given:
+            give(rows)
+        record.close()
+        return Result(case, columns, record.data, start, end, complete, record.stats)
 
     # One communication step: its calls up to the end test and after it, each (kind,
     # handle, variables, the line's indices of their values), made from C where the
@@ -570,8 +637,10 @@ def _run(case, handles, params, progress, max_time):
     try:
         if compiled is not None:
             for k in range(n_max + 1):
+                if k - given == len(raw):
+                    give(k)
                 logged = list(map(len, compiled.logs))  # each call's instance's messages
-                code = compiled.step(k)
+                code = compiled.step(k, k - given)
                 if code >= 0:
                     raise compiled.failure(code, logged[code])
                 rows = k + 1
@@ -579,12 +648,14 @@ def _run(case, handles, params, progress, max_time):
                     break
                 if progress is not None:
                     progress(k + 1, n_max)
-            line = raw[k]
+            line = raw[k - given]
         else:
             calls_before, calls_after = _python_calls(before, h), _python_calls(after, h)
             for k in range(n_max + 1):
+                if k - given == len(raw):
+                    give(k)
                 t = k * h
-                line = raw[k]
+                line = raw[k - given]
                 for call in calls_before:
                     call(line, t)
                 rows = k + 1
@@ -598,6 +669,9 @@ def _run(case, handles, params, progress, max_time):
         raise SimulationFailed(f"{exc.instance} failed at t = {k * h:.3f} s in {exc.call}: "
                                f"{'; '.join(exc.messages) or 'no log message'}",
                                result(rows, False)) from None
+    except BaseException:  # interrupted: the record's files are closed
+        record.close()
+        raise
     return result(rows, bool(line[rear_x] > end))
 
 
@@ -632,7 +706,7 @@ class _Call(ctypes.Structure):
 class _Plan(ctypes.Structure):
     """Mirror of the C struct ``Plan`` in master_loop.c."""
     _fields_ = [("calls", ctypes.POINTER(_Call)), ("before", c_long), ("total", c_long),
-                ("width", c_long), ("rear_x", c_long), ("end", c_double), ("h", c_double),
+                ("rear_x", c_long), ("end", c_double), ("h", c_double),
                 ("n_max", c_long)]
 
 
@@ -682,16 +756,19 @@ class _CompiledSteps:
             self._keep += [refs, at]
             slot.kind, slot.function, slot.component = code, address, component
             slot.refs, slot.count, slot.at = refs, len(names), at
-        self._plan = _Plan(table, before, len(calls), raw.shape[1], rear_x, end, h, n_max)
-        self._args = (ctypes.byref(self._plan), raw.ctypes.data)
+        self._plan = _Plan(table, before, len(calls), rear_x, end, h, n_max)
+        self._plan_ref = ctypes.byref(self._plan)
+        self._lines = raw.ctypes.data
+        self._line_bytes = raw.strides[0]
         self._status = c_int()
         self._status_ref = ctypes.byref(self._status)
         self._function = function
 
-    def step(self, k):
-        """Step k: -1 done, -2 the run's last (as master_step), else the index of the call
-        that failed (:meth:`failure`)."""
-        return self._function(*self._args, k, self._status_ref)
+    def step(self, k, line):
+        """Step k into the line ``line`` of the raw record: -1 done, -2 the run's last (as
+        master_step), else the index of the call that failed (:meth:`failure`)."""
+        return self._function(self._plan_ref, self._lines + line * self._line_bytes, k,
+                              self._status_ref)
 
     def failure(self, index, first):
         """The FmuCallError of the failed call ``index``; ``first``: the number of messages

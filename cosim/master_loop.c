@@ -29,21 +29,20 @@ typedef struct {
 typedef struct {
     const Call *calls;
     long before, total;
-    long width;   /* values per record line */
     long rear_x;  /* the line's index of the rear wheel's x */
     double end;   /* the end test: rear wheel x > end, or k == n_max */
     double h;
     long n_max;
 } Plan;
 
-/* Step k into line k of raw. Returns -1 when the step is done, -2 when it is the run's
+/* Step k into ``line``, the record line of step k (the master holds the record's
+   lines a chunk at a time: cosim.master.RECORD_CHUNK). Returns -1 when the step is done, -2 when it is the run's
    last (its line holds the values got before the end test; the calls after it are not
    made), or the index of the call that returned a status worse than fmi2Warning (the
    status in *status; the values of a get that failed are not written). */
-long master_step(const Plan *p, double *raw, long k, int *status)
+long master_step(const Plan *p, double *line, long k, int *status)
 {
     double t = (double)k * p->h;
-    double *line = raw + k * p->width;
     double values[MAX_VALUES];
     for (long i = 0; i < p->total; i++) {
         if (i == p->before && (line[p->rear_x] > p->end || k == p->n_max))

@@ -27,7 +27,7 @@ if __package__ in (None, ""):
 
 from cosim import cli, master, results  # noqa: E402
 from cosim.experiment.report import paper_value  # noqa: E402
-from cosim.run import prepare, run_record, save, save_failure  # noqa: E402
+from cosim.run import prepare, run_record, save, save_failure, streamed_record  # noqa: E402
 from cosim.staging import staged  # noqa: E402
 
 #: (surface, speed [m/h]) of the paper's cases, in its order.
@@ -67,7 +67,8 @@ def run_cases(out, cases, echo=print, flag=None):
             with staged(folder) as staging:
                 try:
                     with flag.deferred() if flag is not None else nullcontext():
-                        result = master.simulate(case, progress=flag and flag.check)
+                        result = master.simulate(case, progress=flag and flag.check,
+                                                 record=streamed_record(staging, case))
                 except master.SimulationFailed as exc:
                     failure = exc
                     save_failure(exc.result, staging, run_record(case, "fmi"), exc)

@@ -25,6 +25,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from cosim import analysis
+from cosim.outputs.stats import RECORD_CHUNK, TRACES, RunStats
 from cosim.plot_process import PLOTS
 from cosim.png_file import write_png
 from cosim.staging import check_name, check_own_folder
@@ -40,7 +41,7 @@ OUTPUT_FILES = {"all": ("summary.json", "timeseries.csv") + PLOTS,
                 "summary": ("summary.json",)}
 #: The files a run folder holds (cosim/run.py, the runs of a sweep). A folder holding
 #: nothing else is a run's: a new run may replace it whole.
-RUN_FILES = ("timeseries.csv", "summary.json", "acceleration.png", "spectrum.png",
+RUN_FILES = ("timeseries.csv", "timeseries.parquet", "summary.json", "acceleration.png", "spectrum.png",
              "profile.png", "forces.png", "error.txt")
 #: Lunar gravity [m/s^2], as in wheel_soil.soils (the mass share of a wheel is N / g).
 LUNAR_GRAVITY = 1.62
@@ -57,30 +58,42 @@ def _setting(case, instances, variable, default):
     return default
 
 
-def sinkage_past_vanes(result, mask):
-    """Time in the analysis window during which some wheel sank deeper than its vane
-    height [s]: there the collar rim would bear on the soil, which the wheel-soil model
-    leaves out (fmus/wheel_soil/readme.md, "Errors and limits"); 0.0 when never.
-
-    The vane height of wheel i is its ``vane.height`` setting (wheel<i>, then wheels) or
-    the FMU's default; a smooth rim (``vane.count`` 0) has none.
-    """
+def vane_heights(case):
+    """Each wheel's vane height [m], None for a smooth rim: the ``vane.height`` setting
+    (wheel<i>, then wheels) or the FMU's default; a rim with ``vane.count`` 0 has none.
+    Sinking deeper than it, the collar rim would bear on the soil, which the wheel-soil
+    model leaves out (fmus/wheel_soil/readme.md, "Errors and limits")."""
     from cosim.build import source_attribute
 
     geometry = {field: start for field, start, *_ in
                 source_attribute("wheel_soil.geometry", "GEOMETRY")}
-    t = result["time"][mask]
-    deep = np.zeros(t.size, dtype=bool)
+    heights = []
     for i in WHEELS:
         instances = [f"wheel{i}", "wheels"]
-        if _setting(result.case, instances, "vane.count", geometry["vane_count"]) == 0:
-            continue
-        height = _setting(result.case, instances, "vane.height", geometry["vane_height"])
-        deep |= result[f"wheel{i}.sinkage"][mask] > height
-    return float(np.count_nonzero(deep) * result.case.step)
+        smooth = _setting(case, instances, "vane.count", geometry["vane_count"]) == 0
+        heights.append(None if smooth else
+                       _setting(case, instances, "vane.height", geometry["vane_height"]))
+    return heights
 
 
-def spectrum_figures(result, mask, f, amp):
+def new_stats(case, columns, n_max, profile_start):
+    """The empty RunStats of a run of ``case`` (cosim.outputs.stats)."""
+    return RunStats(columns, case.step, profile_start, vane_heights(case), n_max, PEAK_WINDOW)
+
+
+def run_stats(result):
+    """What the summary and the plots need of a run (a cosim.master.Result): its
+    ``stats``, gathered as it ran, or those of its kept record."""
+    if result.stats is not None:
+        return result.stats
+    stats = new_stats(result.case, result.columns, len(result.data), result.profile_start)
+    result.stats = stats
+    for start in range(0, len(result.data), RECORD_CHUNK):
+        stats.add(result.data[start:start + RECORD_CHUNK])
+    return stats.finish()
+
+
+def spectrum_figures(case, stats, f, amp):
     """The spectrum's identified lines and the terrain band (cosim.analysis).
 
     Vane line: the mean rate of the contact radius' ripple (what excites the rover): the
@@ -101,37 +114,34 @@ def spectrum_figures(result, mask, f, amp):
     from cosim.build import source_attribute
 
     geometry = source_attribute("wheel_soil.geometry", "GEOMETRY")
-    case = result.case
     wheels = ["wheel1", "wheels"]
     count = _setting(case, wheels, "vane.count",
                      next(start for field, start, *_ in geometry if field == "vane_count"))
-    dt = float(case.step)
-    omega = np.mean([np.mean(result[f"rover.wheel[{i}].omega"][mask]) for i in WHEELS])
+    omega = np.mean([stats.mean(f"rover.wheel[{i}].omega") for i in WHEELS])
     passing_hz = float(omega * count / (2.0 * np.pi))
-    ripples = [result[f"wheel{i}.contact_radius"][mask] for i in WHEELS]
     order = 1
-    if passing_hz > 0.0 and all(np.ptp(r) > 0.0 for r in ripples):
-        tallest = np.mean([analysis.dominant_frequency(*analysis.amplitude_spectrum(r, dt))
-                           for r in ripples])
+    if passing_hz > 0.0 and all(high > low for low, high in stats.radius_range.values()):
+        tallest = np.mean([analysis.dominant_frequency(
+            *stats.spectra[f"wheel{i}.contact_radius"].amplitude()) for i in WHEELS])
         order = max(1, round(tallest / passing_hz))
     vane_hz = order * passing_hz
     # the soil's spring: where it remembers, the elastic slope the wheel bounces on
     # (unload.stiffness, issue 24), else the Bekker slope
-    unload = np.mean([np.mean(result[f"wheel{i}.unload.stiffness"][mask]) for i in WHEELS])
+    unload = np.mean([stats.mean(f"wheel{i}.unload.stiffness") for i in WHEELS])
     stiffness = unload if unload > 0.0 else np.mean(
-        [np.mean(result[f"wheel{i}.stiffness"][mask]) for i in WHEELS])
-    load = np.mean([np.mean(result[f"wheel{i}.normal_force"][mask]) for i in WHEELS])
+        [stats.mean(f"wheel{i}.stiffness") for i in WHEELS])
+    load = np.mean([stats.mean(f"wheel{i}.normal_force") for i in WHEELS])
     # undefined (nan) without a positive stiffness and load: no spring to bounce on
     bounce_hz = (float(np.sqrt(stiffness * LUNAR_GRAVITY / load) / (2.0 * np.pi))
                  if stiffness > 0.0 and load > 0.0 else math.nan)
-    speed = float(np.mean(result["rover.chassis.vx"][mask]))
+    speed = float(stats.mean("rover.chassis.vx"))
     resolution = _setting(case, ["terrain"], "resolution",
                           source_attribute("terrain_profile.profile", "DEFAULT_RESOLUTION"))
     band = [speed / case.length, speed / (2.0 * resolution)]
     lines = analysis.spectral_lines(f, amp, vane_hz, bounce_hz)
     for line in lines:
         line["amplitude_g"] = line.pop("amplitude") / analysis.G0
-    az = result["rover.chassis.az"][mask]
+    az = stats.spectra["rover.chassis.az"]
     in_band = (f >= band[0]) & (f <= band[1])
     dominant = analysis.dominant_frequency(f, amp)
     figures = {
@@ -145,10 +155,10 @@ def spectrum_figures(result, mask, f, amp):
     }
     if speed > 0.0 and in_band.any():  # a rover that did not move has no terrain band
         figures.update(
-            terrain_band_rms_g=analysis.band_rms(az, dt, *band) / analysis.G0,
+            terrain_band_rms_g=az.band_rms(*band) / analysis.G0,
             terrain_band_peak_hz=float(f[in_band][np.argmax(amp[in_band])]),
             terrain_band_peak_g=float(np.max(amp[in_band])) / analysis.G0,
-            above_band_rms_g=analysis.band_rms(az, dt, band[1], np.inf) / analysis.G0)
+            above_band_rms_g=az.band_rms(band[1], np.inf) / analysis.G0)
     return figures
 
 
@@ -158,55 +168,53 @@ class NoAnalysisWindow(ValueError):
     not a bad command line."""
 
 
-def analysis_window(result):
-    """Boolean mask of the rows inside the analysis window (NoAnalysisWindow where the
-    front wheel did not reach the section)."""
-    mask = result["rover.query[1].x"] >= result.profile_start
-    if mask.sum() < 8:
+def analysis_window(stats):
+    """``stats`` (a RunStats) of a run that has an analysis window: NoAnalysisWindow
+    where the front wheel did not reach the section (fewer than 8 rows in it)."""
+    if stats.window_rows < 8:
         raise NoAnalysisWindow("the rover did not reach the rough section: no analysis window "
-                         f"(front wheel at most at x = {result['rover.query[1].x'].max():.3f} m, "
-                         f"section starts at {result.profile_start:.3f} m)")
-    return mask
+                               f"(front wheel at most at x = {stats.front_x_max:.3f} m, "
+                               f"section starts at {stats.profile_start:.3f} m)")
+    return stats
 
 
 def summary(result, record=None):
     """Dict of the run's figures (SI units, accelerations also in g), after ``record``
-    (what ran: cosim.run.run_record) when given."""
-    mask = analysis_window(result)
-    t = result["time"][mask]
-    az = result["rover.chassis.az"][mask]
-    dt = float(result.case.step)
-    f, amp = analysis.amplitude_spectrum(az, dt)
+    (what ran: cosim.run.run_record) when given. From the RunStats of the run
+    (run_stats): the same figures whether the record was kept or streamed."""
+    stats = analysis_window(run_stats(result))
+    az = stats.spectra["rover.chassis.az"]
+    f, amp = az.amplitude()
     # the peak of the step-mean acceleration: the within-step extreme (az_peak) depends
-    # on the rover's internal step and is only plotted
-    peak = analysis.peak(az)
-    rms = analysis.rms(az)
-    # the peak of means over the same 20 ms stretches at every step dividing 20 ms (the
-    # step means' peak grows as the step shrinks over an impulsive response)
-    try:
-        window_peak = analysis.peak(analysis.window_means(t, az, dt, PEAK_WINDOW)[1])
-    except ValueError:   # a step that does not divide 20 ms, or no whole window
-        window_peak = None
-    slip = np.concatenate([result[f"wheel{i}.slip"][mask] for i in WHEELS])
+    # on the rover's internal step and is only plotted; the peak of means over the same
+    # 20 ms stretches at every step dividing 20 ms (the step means' peak grows as the
+    # step shrinks over an impulsive response): None for a step that does not divide
+    # 20 ms, or without a whole window
+    peak = stats.peak_az
+    rms = stats.rms_az
+    window_peak = stats.window_means.peak
     return {
         **case_fields(result.case),
         **(record or {}),
         "status": "done",
         "complete": result.complete,
-        "window_s": [float(t[0]), float(t[-1])],
+        "window_s": [stats.window_start, stats.window_end],
         "peak_az_m_s2": peak,
         "peak_az_g": peak / analysis.G0,
         "peak_az_20ms_g": None if window_peak is None else window_peak / analysis.G0,
         "rms_az_m_s2": rms,
         "rms_az_g": rms / analysis.G0,
         "dominant_frequency_hz": analysis.dominant_frequency(f, amp),
-        "mean_speed_m_per_h": float(np.mean(result["rover.chassis.vx"][mask]) * 3600.0),
-        "max_sinkage_m": float(max(np.max(result[f"wheel{i}.sinkage"][mask]) for i in WHEELS)),
-        "sinkage_past_vanes_s": sinkage_past_vanes(result, mask),
-        "mean_slip": float(np.mean(slip)),
-        "mean_drawbar_pull_n": float(np.mean([np.mean(result[f"wheel{i}.drawbar_pull"][mask])
+        "mean_speed_m_per_h": float(stats.mean("rover.chassis.vx") * 3600.0),
+        "max_sinkage_m": stats.max_sinkage,
+        "sinkage_past_vanes_s": float(stats.deep_rows * result.case.step),
+        "mean_slip": float(np.mean([stats.mean(f"wheel{i}.slip") for i in WHEELS])),
+        "mean_drawbar_pull_n": float(np.mean([stats.mean(f"wheel{i}.drawbar_pull")
                                               for i in WHEELS])),
-        "spectrum": spectrum_figures(result, mask, f, amp),
+        "spectrum": {**spectrum_figures(result.case, stats, f, amp),
+                     "method": ("whole window" if az.whole else
+                                f"Welch, {az.segments} Hann segments of {az.segment} "
+                                "samples overlapping by half")},
     }
 
 
@@ -221,7 +229,7 @@ def failure_summary(result, record, error):
     """The summary of a run that an FMU stopped: what ran, and the error (no figures)."""
     return {**case_fields(result.case), **(record or {}), "status": "failed",
             "complete": False, "error": error,
-            "failed_after_s": float(result["time"][-1]) if len(result.data) else 0.0}
+            "failed_after_s": run_stats(result).last_time}
 
 
 def check_run_folder(folder):
@@ -250,10 +258,11 @@ def column_units(columns):
     return out
 
 
-def csv_header(columns):
+def csv_header(columns, units=None):
     """The CSV header: quoted names with their units in brackets, e.g.
-    ``"rover.chassis.az [m/s2]"``."""
-    units = column_units(columns)
+    ``"rover.chassis.az [m/s2]"``; ``units``: column_units(columns), found when not
+    given."""
+    units = column_units(columns) if units is None else units
     return ",".join(f'"{c} [{units[c]}]"' for c in columns)
 
 
@@ -286,37 +295,60 @@ def write_table_numpy(path, header, data):
     np.savetxt(path, data, delimiter=",", header=header, comments="", fmt="%.10g")
 
 
-def write_table(path, header, data):
-    """The CSV of write_table_numpy, byte for byte, several times faster
-    (benchmarks/bench_outputs.py).
+class TableWriter:
+    """The CSV of write_table_numpy written a block of rows at a time (:meth:`write`),
+    byte for byte, several times faster (benchmarks/bench_outputs.py).
 
-    The compiled ``csv_rows`` (csv_formatter) formats CSV_CHUNK rows of the float64
-    array ``data`` (2-D) per call. numpy.savetxt formats each row with Python's ``%``,
-    which formats a float by CPython's ``PyOS_double_to_string(value, 'g', 10, 0,
-    NULL)`` (David Gay's correctly rounded dtoa); csv_rows computes the same correctly
-    rounded digits (ties to even) with exact 128-bit integers and lays them out the same
-    way, and passes the values outside that path's range (nan, inf, subnormals, below
-    1e-18, from 1e37) to PyOS_double_to_string itself. The file is opened as numpy
-    opens it (text, the locale's encoding). Without the library: write_table_numpy."""
-    formatter = csv_formatter()
-    if formatter is None:
-        write_table_numpy(path, header, data)
-        return
-    data = np.ascontiguousarray(data, dtype=np.float64)
-    rows, cols = data.shape
-    buffer = ctypes.create_string_buffer(min(rows, CSV_CHUNK) * (cols * CSV_VALUE_BYTES + 1))
-    with open(path, "w") as out:
-        out.write(header + "\n")
+    The compiled ``csv_rows`` (csv_formatter) formats CSV_CHUNK rows of a float64 array
+    per call. numpy.savetxt formats each row with Python's ``%``, which formats a float
+    by CPython's ``PyOS_double_to_string(value, 'g', 10, 0, NULL)`` (David Gay's
+    correctly rounded dtoa); csv_rows computes the same correctly rounded digits (ties to
+    even) with exact 128-bit integers and lays them out the same way, and passes the
+    values outside that path's range (nan, inf, subnormals, below 1e-18, from 1e37) to
+    PyOS_double_to_string itself. The file is opened as numpy opens it (text, the
+    locale's encoding). Without the library, numpy.savetxt formats each block.
+
+    Parameters
+    ----------
+    path : path-like
+        The CSV file, created (replaced) with ``header`` as its first line.
+    header : str
+        The header line (without its newline).
+    """
+
+    def __init__(self, path, header):
+        self._formatter = csv_formatter()
+        self._buffer = None
+        self._out = open(path, "w")
+        self._out.write(header + "\n")
+
+    def write(self, block):
+        """Append the rows of ``block`` (2-D)."""
+        if self._formatter is None:
+            np.savetxt(self._out, block, delimiter=",", fmt="%.10g")
+            return
+        block = np.ascontiguousarray(block, dtype=np.float64)
+        rows, cols = block.shape
+        size = min(rows, CSV_CHUNK) * (cols * CSV_VALUE_BYTES + 1)
+        if self._buffer is None or len(self._buffer) < size:
+            self._buffer = ctypes.create_string_buffer(size)
         for start in range(0, rows, CSV_CHUNK):
-            chunk = data[start:start + CSV_CHUNK]
-            size = formatter(chunk.ctypes.data, len(chunk), cols, buffer)
-            out.write(str(memoryview(buffer)[:size], "ascii"))
+            chunk = block[start:start + CSV_CHUNK]
+            written = self._formatter(chunk.ctypes.data, len(chunk), cols, self._buffer)
+            self._out.write(str(memoryview(self._buffer)[:written], "ascii"))
+
+    def close(self):
+        self._out.close()
 
 
-def write_csv(result, path):
-    """Time series in the FMI cross-check CSV style: time first, quoted names (with
-    their units, csv_header), values as '%.10g' (write_table)."""
-    write_table(path, csv_header(result.columns), result.data)
+def write_table(path, header, data):
+    """The CSV of write_table_numpy, byte for byte, several times faster: a TableWriter
+    of the whole of ``data``."""
+    writer = TableWriter(path, header)
+    try:
+        writer.write(data)
+    finally:
+        writer.close()
 
 
 def write_summary(figures, path):
@@ -402,10 +434,13 @@ def write_plots(result, figures, folder, names=PLOTS, blanks=None):
 
     Drawn with matplotlib's object-oriented API on the Agg canvas (no pyplot), with fixed
     margins (no layout pass), plain tick labels on the spectrum's log axis (no mathtext)
-    and a fast PNG compression: a third of the former cost. The traces keep all their
-    samples: at 12 samples per pixel column, min/max (M4) decimation saved 0.1 s and,
-    its runs not aligned to the pixel columns, drew spike flanks into neighbouring
-    columns. ``blanks``: figures made in advance ({name: blank_figure(name, ...)}), used
+    and a fast PNG compression: a third of the former cost. ``result``: a
+    cosim.master.Result or its PlotRecord. The traces keep all their samples up to
+    2 PLOT_BINS rows (cosim.outputs.stats.Traces; the default run has 0.13 million): at
+    12 samples per pixel column, min/max (M4) decimation saved 0.1 s and, its runs not
+    aligned to the pixel columns, drew spike flanks into neighbouring columns; a longer
+    run's traces are its min/max per bin of rows, so that its memory and drawing time do
+    not grow with its length. ``blanks``: figures made in advance ({name: blank_figure(name, ...)}), used
     (and taken out) for the PNGs they name; the others are made here.
     """
     from matplotlib.ticker import FormatStrFormatter, NullFormatter
@@ -414,9 +449,8 @@ def write_plots(result, figures, folder, names=PLOTS, blanks=None):
     if unknown:
         raise ValueError(f"unknown plots {unknown}: the plots are {', '.join(PLOTS)}")
     folder = Path(folder)
-    mask = analysis_window(result)
-    t = result["time"]
-    title = f"{result.case.surface}, {result.case.speed:g} m/h, seed {result.case.seed}"
+    run = result if isinstance(result, PlotRecord) else PlotRecord(result)
+    title = f"{run.case.surface}, {run.case.speed:g} m/h, seed {run.case.seed}"
     blanks = {} if blanks is None else blanks
 
     def figure(name):
@@ -424,19 +458,17 @@ def write_plots(result, figures, folder, names=PLOTS, blanks=None):
 
     def acceleration():
         fig, ax = figure("acceleration.png")
-        ax.plot(t, result["rover.chassis.az_peak"] / analysis.G0, lw=0.5, color="0.6",
-                label="peak within each step")
-        ax.plot(t, result["rover.chassis.az"] / analysis.G0, lw=0.8,
-                label="mean over each step")
-        ax.axvspan(t[mask][0], t[mask][-1], color="tab:green", alpha=0.07,
-                   label="analysis window")
+        t, peak = run.traces["az_peak"]
+        ax.plot(t, peak / analysis.G0, lw=0.5, color="0.6", label="peak within each step")
+        t, az = run.traces["az"]
+        ax.plot(t, az / analysis.G0, lw=0.8, label="mean over each step")
+        ax.axvspan(*run.window, color="tab:green", alpha=0.07, label="analysis window")
         ax.set(xlabel="time [s]", ylabel="centroid vertical acceleration [g]", title=title)
         ax.legend(loc="upper right", fontsize=8)
         return fig
 
     def spectrum():
-        f, amp = analysis.amplitude_spectrum(result["rover.chassis.az"][mask],
-                                             result.case.step)
+        f, amp = run.spectrum
         fig, ax = figure("spectrum.png")
         ax.plot(f, amp / analysis.G0, lw=0.8)
         ax.axvline(figures["dominant_frequency_hz"], color="tab:red", ls="--", lw=0.8,
@@ -452,8 +484,8 @@ def write_plots(result, figures, folder, names=PLOTS, blanks=None):
     def profile():
         fig, ax = figure("profile.png")
         for i in WHEELS:
-            ax.plot(result[f"rover.query[{i}].x"], result[f"terrain.height[{i}]"] * 1e3,
-                    lw=0.8, label=f"ground under wheel {i}")
+            x, height = run.traces[f"height[{i}]"]
+            ax.plot(x, height * 1e3, lw=0.8, label=f"ground under wheel {i}")
         ax.set(xlabel="x [m]", ylabel="height [mm]",
                title=f"road profile under the wheels, {title}")
         ax.legend(fontsize=8)
@@ -462,8 +494,8 @@ def write_plots(result, figures, folder, names=PLOTS, blanks=None):
     def forces():
         fig, axes = figure("forces.png")
         for i in WHEELS:
-            axes[0].plot(t, result[f"wheel{i}.force.z"], lw=0.6, label=f"wheel {i}")
-            axes[1].plot(t, result[f"wheel{i}.force.x"], lw=0.6, label=f"wheel {i}")
+            axes[0].plot(*run.traces[f"force.z[{i}]"], lw=0.6, label=f"wheel {i}")
+            axes[1].plot(*run.traces[f"force.x[{i}]"], lw=0.6, label=f"wheel {i}")
         axes[0].set(ylabel="Fz [N]", title=f"soil forces on the wheels, {title}")
         axes[1].set(xlabel="time [s]", ylabel="Fx [N]")
         axes[0].legend(fontsize=8)
@@ -490,21 +522,21 @@ def _save(fig, path):
 
 
 class PlotRecord:
-    """What :func:`write_plots` reads of a run (a cosim.master.Result): the case's
-    surface, speed, seed and step, the columns by name and the start of the analysis
-    window. A class of this module, so that the processes of :class:`PlotProcess`
-    unpickle a run without importing cosim.master (fmpy and the FMU layer, 0.3 s)."""
+    """What :func:`write_plots` draws of a run (a cosim.master.Result), from its RunStats
+    (run_stats): the case's surface, speed and seed, the plotted traces ({name of
+    cosim.outputs.stats.TRACES: (x, y)}, every row of a run of up to 2 PLOT_BINS rows,
+    else min/max per bin), the analysis window's first and last time [s] and the
+    centroid acceleration's amplitude spectrum. A class of this module, so that the
+    processes of :class:`PlotProcess` unpickle a run without importing cosim.master
+    (fmpy and the FMU layer, 0.3 s)."""
 
     def __init__(self, result):
+        stats = analysis_window(run_stats(result))
         case = result.case
-        self.case = SimpleNamespace(surface=case.surface, speed=case.speed, seed=case.seed,
-                                    step=case.step)
-        self.columns = result.columns
-        self.data = result.data
-        self.profile_start = result.profile_start
-
-    def __getitem__(self, name):
-        return self.data[:, self.columns.index(name)]
+        self.case = SimpleNamespace(surface=case.surface, speed=case.speed, seed=case.seed)
+        self.traces = {name: stats.traces.trace(name) for name in TRACES}
+        self.window = (stats.window_start, stats.window_end)
+        self.spectrum = stats.spectra["rover.chassis.az"].amplitude()
 
 
 def draw_groups(run, groups, blanks=None):

@@ -44,6 +44,7 @@ EARLY_PLOTTER = started_early(sys.argv[1:]) if __name__ == "__main__" else None
 
 from cosim import master, results  # noqa: E402
 from cosim.experiment.spec import RESERVED  # noqa: E402
+from cosim.outputs.record import TIMESERIES, StreamedRecord, check_space, check_timeseries  # noqa: E402
 from cosim.ssp.rover import load_case, simulate_case  # noqa: E402
 from cosim.staging import staged  # noqa: E402
 
@@ -97,6 +98,10 @@ def build_parser():
                         help="what to write: " + "; ".join(
                             f"{k}: {v}" for k, v in results.OUTPUTS.items())
                         + " (default all)")
+    parser.add_argument("--timeseries", choices=TIMESERIES, default=None,
+                        help="the time series file: csv (timeseries.csv, the default), parquet "
+                             "(timeseries.parquet: columnar, compressed, for long runs; needs "
+                             "pyarrow, the parquet extra) or both; written as the run goes")
     parser.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
     # -- SSP archives (cosim/ssp/) --
     parser.add_argument("--ssp", metavar="FILE",
@@ -258,15 +263,27 @@ def _progress_bar(quiet):
     return update, bar
 
 
+def timeseries_of(outputs, timeseries=None):
+    """The time series format a run with ``outputs`` (a key of results.OUTPUTS) writes:
+    ``timeseries`` (a key of TIMESERIES; default csv), None for a summary-only run."""
+    return None if outputs == "summary" else timeseries or "csv"
+
+
+def streamed_record(folder, case, outputs="all", timeseries=None):
+    """The record of a run writing into ``folder`` (cosim.outputs.record.StreamedRecord):
+    the time series files of ``outputs`` and ``timeseries`` (timeseries_of) as the run
+    goes, and the figures' statistics."""
+    return StreamedRecord(folder, case, timeseries_of(outputs, timeseries))
+
+
 def save(result, folder, record=None, outputs="all", plotter=None):
-    """Write CSV, summary (with ``record``, what ran) and plots (``outputs``: a key of
-    results.OUTPUTS); returns the summary. With ``plotter`` (a cosim.plot_process.PlotProcess) the
-    plots are drawn there while this process writes the CSV."""
+    """Write the summary (with ``record``, what ran) and plots (``outputs``: a key of
+    results.OUTPUTS) of a run whose time series went into ``folder`` as it ran
+    (streamed_record); returns the summary. With ``plotter`` (a
+    cosim.plot_process.PlotProcess) the plots are drawn there."""
     figures = results.summary(result, record)
     if outputs == "all" and plotter is not None:
         plotter.send(result, figures, folder)
-    if outputs != "summary":
-        results.write_csv(result, folder / "timeseries.csv")
     results.write_summary(figures, folder / "summary.json")
     if outputs == "all":
         if plotter is None:
@@ -277,8 +294,8 @@ def save(result, folder, record=None, outputs="all", plotter=None):
 
 
 def save_failure(result, folder, record, error):
-    """Write the time series up to a failure and a summary saying so."""
-    results.write_csv(result, folder / "timeseries.csv")
+    """Write a summary saying that the run failed (its time series up to the failure
+    went into ``folder`` as it ran)."""
     results.write_summary(results.failure_summary(result, record, str(error)),
                           folder / "summary.json")
 
@@ -338,10 +355,17 @@ def _main(argv):
             case = case_from_args(args)
             backend = "direct" if args.direct else "fmi"
         case.parameters(master.soil_codes())  # validates before any FMU is loaded
-        master.check_record_size(case)
+        master.check_run_size(case)
+        if args.timeseries is not None and args.outputs == "summary":
+            raise ValueError("--timeseries names the time series file, which --outputs "
+                             "summary does not write")
+        timeseries = timeseries_of(args.outputs, args.timeseries)
+        if timeseries is not None:
+            check_timeseries(timeseries)
         folder = args.out if args.out is not None else default_folder(case, backend, system)
         results.check_run_folder(folder)
         cli.writable_folder(folder.parent)
+        check_space(folder.parent, master.nominal_rows(case), timeseries)
     except ValueError as exc:
         return error(exc, 2)
     flag = cli.InterruptFlag()
@@ -380,13 +404,15 @@ def _run_with(plotter, args, case, backend, system, parameter_set, folder, flag)
         if update is not None:
             update(k, n)
     with staged(folder) as staging:
+        record = streamed_record(staging, case, args.outputs, args.timeseries)
         try:
             with flag.deferred():
                 if system is not None:  # -- SSP archives (cosim/ssp/) --
-                    result = simulate_case(system, case, staging, progress=progress)
+                    result = simulate_case(system, case, staging, progress=progress,
+                                           record=record)
                 else:
                     engine = master.DirectBackend() if backend == "direct" else master.FmiBackend()
-                    result = master.simulate(case, engine, progress=progress)
+                    result = master.simulate(case, engine, progress=progress, record=record)
         except master.SimulationFailed as exc:
             failure = exc
         else:
@@ -394,19 +420,21 @@ def _run_with(plotter, args, case, backend, system, parameter_set, folder, flag)
         finally:
             if bar is not None:
                 bar.close()
-        record = run_record(case, backend, system, parameter_set)
+        what_ran = run_record(case, backend, system, parameter_set)
         if failure is not None:
-            save_failure(failure.result, staging, record, failure)
+            save_failure(failure.result, staging, what_ran, failure)
         else:
             try:
-                figures = save(result, staging, record, args.outputs, plotter)
+                figures = save(result, staging, what_ran, args.outputs, plotter)
             except results.NoAnalysisWindow as exc:  # the run's outcome: kept, exit 1
-                save_failure(result, staging, record, exc)
+                save_failure(result, staging, what_ran, exc)
                 failure = exc
     if failure is not None:
         print(f"error: {failure}", file=sys.stderr)
-        print(f"the time series up to the failure is in {folder / 'timeseries.csv'}",
-              file=sys.stderr)
+        if record.files:
+            print(f"the time series up to the failure is in "
+                  f"{' and '.join(str(folder / name) for name in record.files)}",
+                  file=sys.stderr)
         return 1
     if not args.quiet:
         print_summary(figures, folder)

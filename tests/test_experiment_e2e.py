@@ -180,9 +180,9 @@ def test_a_cluster_started_from_the_command_line_runs_the_sweep_bit_for_bit(swep
 
 
 @pytest.mark.parametrize("fixed, message", [
-    ("length = 1e9", "the run's record of up to"),
-    ("step = 1e-7\nlength = 0.5", "the run's record of up to"),
-    ('speed = 0.001\nlength = 0.5', "the run's record of up to"),
+    ("length = 1e9", "the run of up to"),
+    ("step = 1e-8\nlength = 0.5", "the run of up to"),
+    ('speed = 0.001\nlength = 0.5', "the run of up to"),
 ])
 def test_plan_refuses_runs_that_cannot_run(tmp_path, fixed, message):
     """Issue 25, defect 14: a run's memory was checked only when it failed."""

@@ -1,4 +1,4 @@
-"""The summary's vane line (cosim.results.spectrum_figures): the mean rate of the contact
+"""The summary's vane line (cosim.results.spectrum_figures, through the summary): the mean rate of the contact
 radius' ripple, also when the spin rate wanders and spreads that ripple over a band."""
 import numpy as np
 import pytest
@@ -23,14 +23,16 @@ def synthetic_result(omega, order=1):
                     f"wheel{i}.normal_force"]
         data += [omega, 0.15 - 0.002 * (1.0 - np.cos(order * COUNT * angle)),
                  np.full(n, 5300.0), np.zeros(n), np.full(n, 32.4)]
-    return master.Result(master.Case(surface="flat", step=DT), columns, np.column_stack(data),
+    record = np.zeros((n, len(master.record_columns())))
+    for name, values in zip(columns, data):
+        record[:, master.record_columns().index(name)] = values
+    record[:, master.record_columns().index("rover.query[1].x")] = 1.0  # all in the window
+    return master.Result(master.Case(surface="flat", step=DT), master.record_columns(), record,
                          0.0, 10.0)
 
 
 def figures(result):
-    mask = np.ones(result.data.shape[0], dtype=bool)
-    f, amp = analysis.amplitude_spectrum(result["rover.chassis.az"][mask], DT)
-    return results.spectrum_figures(result, mask, f, amp)
+    return results.summary(result)["spectrum"]
 
 
 def test_a_wandering_spin_rate_gives_the_mean_passing_rate_not_the_tallest_bin():

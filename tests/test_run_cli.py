@@ -75,7 +75,7 @@ def test_help_documents_every_option():
     (["--speed", "-5"], "speed -5 m/h is out of range"),
     (["--speed", "3601"], "speed 3601 m/h is out of range: must be in (0, 3600] m/h"),
     (["--speed", "0.001"],
-     "the run's record of up to 2.59e+10 communication points needs about"),
+     "the run of up to 2.59e+10 communication steps is longer than a run may be"),
     (["--length", "-1"], "length -1.0 m is out of range: must be > 0"),
     (["--step", "0"], "communication step 0.0 s is out of range"),
     (["--set", "rover.speed"], "expected INSTANCE.VARIABLE=VALUE"),

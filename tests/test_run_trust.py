@@ -126,9 +126,9 @@ def test_full_disk_leaves_the_earlier_run_and_exits_1(tmp_path, monkeypatch, cap
     out.mkdir()
     (out / "summary.json").write_text('{"earlier": true}')
 
-    def full(*args, **kwargs):  # (the CSV: the plots are drawn in another process)
+    def full(*args, **kwargs):  # (the CSV as it streams: the plots are drawn elsewhere)
         raise OSError(errno.ENOSPC, "No space left on device", "timeseries.csv")
-    monkeypatch.setattr(results, "write_csv", full)
+    monkeypatch.setattr(results.TableWriter, "write", full)
     assert run_module.main([*SHORT, "--direct", "--out", str(out)]) == 1
     err = capsys.readouterr().err
     assert err.startswith("error: No space left on device: timeseries.csv") and \

@@ -67,7 +67,7 @@ def test_check_command_lists_the_sets(standard_ssp):
 
 @pytest.mark.parametrize("args, message", [
     (["--seed", "-1"], "seed -1 is out of range"),
-    (["--length", "1e6"], "the run's record of up to"),
+    (["--length", "1e6"], "the run of up to"),
 ])
 def test_write_refuses_cases_that_cannot_run(tmp_path, args, message):
     """Issue 25, defect 13: such archives were written, and `check` called them valid."""

@@ -78,8 +78,8 @@ class CaseRunner:
 
     def check(self, spec):
         """SpecError for a soil set or FMU parameter the model does not have, or for a
-        run that cannot run: its case out of range or its record larger than the memory
-        (master.check_record_size; issue 25: speed 0.001 m/h, step 1e-7 s or a 1e9 m
+        run that cannot run: its case out of range or longer than a run may be
+        (master.check_run_size; issue 25: speed 0.001 m/h, step 1e-7 s or a 1e9 m
         section passed `plan` and failed only as runs)."""
         from fmpy import read_model_description
 
@@ -104,7 +104,7 @@ class CaseRunner:
             case = master.Case(**p)
             try:
                 case.parameters(codes)
-                master.check_record_size(case)
+                master.check_run_size(case)
             except ValueError as exc:
                 raise experiment_spec.SpecError(f"run {run.folder_name}: {exc}") from None
 
@@ -114,7 +114,8 @@ class CaseRunner:
         case = master.Case(**parameters)
         backend = master.FmiBackend() if self.backend == "fmi" else master.DirectBackend()
         try:
-            result = master.simulate(case, backend)
+            result = master.simulate(case, backend, record=run.streamed_record(
+                Path(folder), case, self.outputs))
         except master.SimulationFailed as exc:
             run.save_failure(exc.result, Path(folder), run.run_record(case, self.backend), exc)
             raise

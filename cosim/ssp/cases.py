@@ -43,7 +43,7 @@ def standard_cases(length=10.0, seed=1, step=None):
 def check_case(case):
     """ValueError unless ``case`` can run: its parameters (master.Case.parameters), its
     speed in the command line's range (cli.check_speed), its seed an FMI Integer in the
-    command line's range, its record within the memory (master.check_record_size). An
+    command line's range, its run within MAX_STEPS (master.check_run_size). An
     archive holds only such cases (issue 25: a negative seed, a 1e6 m section, a speed of
     1e9 m/s made archives that `check` called valid and no one could run)."""
     case.parameters(master.soil_codes())
@@ -51,7 +51,7 @@ def check_case(case):
     if not 0 <= case.seed <= cli.MAX_SEED:
         raise ValueError(f"seed {case.seed} is out of range: must be an integer in "
                          f"[0, {cli.MAX_SEED}] (an FMI Integer)")
-    master.check_record_size(case)
+    master.check_run_size(case)
     return case
 
 

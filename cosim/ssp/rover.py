@@ -48,14 +48,15 @@ def load_case(path, parameter_set=None):
     return system, name, case
 
 
-def simulate_case(system, case, workdir=None, progress=None, max_time=None):
+def simulate_case(system, case, workdir=None, progress=None, max_time=None, record=None):
     """Run ``case`` with the master on the FMUs of ``system`` (an SspSystem of the rover
     system); returns a master.Result. The FMUs are extracted into a temporary folder
     inside ``workdir`` (default: the system's temporary folder), removed afterwards;
-    ``progress`` and ``max_time`` [s] are those of master.simulate."""
+    ``progress``, ``max_time`` [s] and ``record`` are those of master.simulate."""
     with tempfile.TemporaryDirectory(prefix="ssp_", dir=workdir) as folder:
         backend = master.FmiBackend(system.extract_fmus(folder))
-        return master.simulate(case, backend, progress=progress, max_time=max_time)
+        return master.simulate(case, backend, progress=progress, max_time=max_time,
+                               record=record)
 
 
 def simulate_ssp(path, parameter_set=None, workdir=None, progress=None, max_time=None):

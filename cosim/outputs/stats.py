@@ -1,0 +1,332 @@
+"""What the summary and the plots need of a run, gathered as its record streams by
+(:class:`RunStats`), so that a run's memory does not grow with its length.
+
+The master hands the record over in chunks of rows (cosim.master.RECORD_CHUNK); each
+chunk is added here and may then be dropped. What is kept:
+
+- sums, extremes and counts over the analysis window (peak, RMS, means, the largest
+  sinkage, the time past the vanes, ...): exact, whatever the run's length;
+- the 20 ms window means' peak (cosim.analysis.window_means), each window's mean over
+  the same samples in the same order as the whole-record computation;
+- the spectra of the centroid acceleration and of the wheels' contact radii
+  (:class:`Spectrum`): of the whole window while it has at most SPECTRUM_SEGMENT
+  samples (every run up to about 2600 s of window at 2.5 ms, i.e. 145 m at 200 m/h:
+  the same arrays as cosim.analysis computes from the whole record), beyond it Welch's
+  average over segments of that length;
+- the plotted traces (:class:`Traces`): every row while the run can have at most
+  2 PLOT_BINS rows, beyond it per bin of rows the minimum and the maximum.
+"""
+import math
+
+import numpy as np
+
+from cosim import analysis
+
+WHEELS = (1, 2, 3)
+#: Rows of the record a run holds at once: the master hands its record over in chunks
+#: of this many rows (cosim.master; 8192 lines of 130 values: 8.5 MB), and RunStats.of
+#: adds a kept record in the same chunks, so that its figures are the same bit for bit.
+RECORD_CHUNK = 8192
+#: Samples of the longest spectrum taken whole, and of Welch's segments beyond it
+#: (2^20: 2621 s at 2.5 ms, a resolution of 0.38 mHz; 8 MB per signal).
+SPECTRUM_SEGMENT = 2 ** 20
+#: Bins of a plotted trace of a long run (2 points each: its minimum and maximum); a run
+#: of at most 2 PLOT_BINS rows is plotted with every row.
+PLOT_BINS = 2 ** 17
+#: The plotted traces: name -> (x column, y column).
+TRACES = {"az_peak": ("time", "rover.chassis.az_peak"),
+          "az": ("time", "rover.chassis.az"),
+          **{f"height[{i}]": (f"rover.query[{i}].x", f"terrain.height[{i}]") for i in WHEELS},
+          **{f"force.z[{i}]": ("time", f"wheel{i}.force.z") for i in WHEELS},
+          **{f"force.x[{i}]": ("time", f"wheel{i}.force.x") for i in WHEELS}}
+#: Columns whose mean over the analysis window the summary uses.
+MEANS = (("rover.chassis.vx",)
+         + tuple(f"wheel{i}.{n}" for n in ("slip", "drawbar_pull", "normal_force",
+                                           "stiffness", "unload.stiffness") for i in WHEELS)
+         + tuple(f"rover.wheel[{i}].omega" for i in WHEELS))
+
+
+class Spectrum:
+    """The amplitude spectrum and band RMS of a signal whose samples come in pieces.
+
+    While the signal has at most ``segment`` samples they are kept, and the spectrum is
+    cosim.analysis.amplitude_spectrum of them all and the band RMS cosim.analysis.band_rms
+    (the same arrays, bit for bit). Beyond it, Welch's method: Hann-windowed segments of
+    ``segment`` samples overlapping by half, each less its own mean; the amplitude
+    spectrum is the square root of the segments' mean power, with the coherent-gain
+    normalisation of amplitude_spectrum (a sine of amplitude A on a bin still shows A),
+    and the band RMS the square root of the band's power in the noise-equivalent
+    normalisation (sum of the one-sided 2 |X_k|^2 / (N sum w^2): for a stationary
+    signal, the variance in the band). The samples after the last whole segment are not
+    used.
+
+    Parameters
+    ----------
+    dt : float
+        Sample interval [s], > 0.
+    segment : int
+        Samples of the longest whole spectrum and of Welch's segments [1], even, >= 4.
+
+    References
+    ----------
+    Welch, "The use of fast Fourier transform for the estimation of power spectra: a
+    method based on time averaging over short, modified periodograms", IEEE Trans.
+    Audio Electroacoustics 15:70 (1967). Heinzel, Rüdiger, Schilling, "Spectrum and
+    spectral density estimation by the Discrete Fourier transform (DFT)", 2002, sections
+    8 to 10 (normalisations of linear and density spectra).
+    """
+
+    def __init__(self, dt, segment=SPECTRUM_SEGMENT):
+        self.dt = float(dt)
+        self.segment = int(segment)
+        self._buffer = np.empty(self.segment)
+        self._held = 0
+        self._power = None  # sum of the segments' |rfft|^2
+        self.segments = 0
+        self.samples = 0
+
+    def add(self, x):
+        """Add samples ``x`` [unit of the signal] (1-D)."""
+        x = np.asarray(x, dtype=float)
+        self.samples += x.size
+        while x.size:
+            if self._held == self.segment:  # full, and more come: one Welch segment
+                self._take_segment()
+            room = min(x.size, self.segment - self._held)
+            self._buffer[self._held:self._held + room] = x[:room]
+            self._held += room
+            x = x[room:]
+
+    def _take_segment(self):
+        s = self._buffer
+        power = np.abs(np.fft.rfft(analysis.hann_window(s.size) * (s - s.mean()))) ** 2
+        self._power = power if self._power is None else self._power + power
+        self.segments += 1
+        half = self.segment // 2
+        s[:half] = s[half:]
+        self._held = half
+
+    @property
+    def whole(self):
+        """True while the spectrum is of all the samples (no Welch segment taken)."""
+        return self.segments == 0
+
+    def _settle(self):
+        """Take the last segment where it is whole (Welch)."""
+        if not self.whole and self._held == self.segment:
+            self._take_segment()
+
+    def amplitude(self):
+        """(frequencies [Hz], amplitude [unit of the signal]), as
+        analysis.amplitude_spectrum."""
+        self._settle()
+        if self.whole:
+            return analysis.amplitude_spectrum(self._buffer[:self._held], self.dt)
+        w = analysis.hann_window(self.segment)
+        amp = analysis._one_sided(np.sqrt(self._power / self.segments) / w.sum(),
+                                  self.segment)
+        return np.fft.rfftfreq(self.segment, self.dt), amp
+
+    def band_rms(self, f_low, f_high):
+        """RMS between ``f_low`` and ``f_high`` [Hz] [unit of the signal], as
+        analysis.band_rms."""
+        self._settle()
+        if self.whole:
+            return analysis.band_rms(self._buffer[:self._held], self.dt, f_low, f_high)
+        w = analysis.hann_window(self.segment)
+        power = analysis._one_sided(self._power / self.segments, self.segment)
+        power /= self.segment * np.sum(w * w)
+        f = np.fft.rfftfreq(self.segment, self.dt)
+        return float(np.sqrt(power[(f >= f_low) & (f <= f_high)].sum()))
+
+
+class WindowMeans:
+    """The peak of cosim.analysis.window_means of a signal whose samples come in pieces:
+    the same windows and, for each, the mean of the same samples."""
+
+    def __init__(self, step, window):
+        self.step, self.window = float(step), float(window)
+        ratio = window / step
+        self.n = int(round(ratio))
+        self.valid = step > 0 and self.n >= 1 and abs(ratio - self.n) <= 1e-9 * ratio
+        self._started = False
+        self._carry = np.empty(0)
+        self.peak = None
+
+    def add(self, t, x):
+        """Add samples ``x`` at times ``t`` [s]."""
+        if not self.valid:
+            return
+        x = np.asarray(x, dtype=float)
+        if not self._started:
+            cycles = np.asarray(t, dtype=float) / self.window
+            ends = np.flatnonzero(np.abs(cycles - np.round(cycles))
+                                  <= 1e-6 * self.step / self.window)
+            if ends.size == 0:
+                return
+            self._started = True
+            x = x[ends[0] + 1:]
+        x = np.concatenate([self._carry, x])
+        count = x.size // self.n
+        if count:
+            means = x[:count * self.n].reshape(count, self.n).mean(axis=1)
+            peak = analysis.peak(means)
+            self.peak = peak if self.peak is None else max(self.peak, peak)
+        self._carry = x[count * self.n:]
+
+
+class Traces:
+    """The plotted traces (TRACES) of a run of at most ``n_max`` rows: every row where
+    n_max <= 2 PLOT_BINS, else, per bin of ``bin_rows`` = ceil(n_max / PLOT_BINS) rows,
+    the row of the trace's minimum and that of its maximum, in their order (min/max
+    decimation: every extreme of the trace is drawn)."""
+
+    def __init__(self, n_max, bins=PLOT_BINS):
+        self.bin_rows = 1 if n_max <= 2 * bins else int(math.ceil(n_max / bins))
+        self._parts = {name: ([], []) for name in TRACES}
+        self._carry = None
+
+    def add(self, columns):
+        """Add rows: ``columns`` {column name: values}."""
+        if self.bin_rows == 1:
+            for name, (x, y) in TRACES.items():
+                self._parts[name][0].append(columns[x])
+                self._parts[name][1].append(columns[y])
+            return
+        if self._carry is not None:
+            columns = {c: np.concatenate([self._carry[c], v]) for c, v in columns.items()}
+        rows = len(next(iter(columns.values())))
+        whole = rows - rows % self.bin_rows
+        self._reduce({c: v[:whole] for c, v in columns.items()})
+        self._carry = {c: v[whole:] for c, v in columns.items()}
+
+    def _reduce(self, columns, bin_rows=None):
+        b = bin_rows or self.bin_rows
+        for name, (x_name, y_name) in TRACES.items():
+            x, y = columns[x_name], columns[y_name]
+            if y.size == 0:
+                continue
+            bins = y.reshape(-1, b)
+            base = np.arange(bins.shape[0]) * b
+            low, high = base + bins.argmin(axis=1), base + bins.argmax(axis=1)
+            pick = np.stack([np.minimum(low, high), np.maximum(low, high)], axis=1).ravel()
+            self._parts[name][0].append(x[pick])
+            self._parts[name][1].append(y[pick])
+
+    def finish(self):
+        """The last, partial bin."""
+        if self._carry is not None:
+            rows = len(next(iter(self._carry.values())))
+            if rows:
+                self._reduce(self._carry, rows)
+            self._carry = None
+
+    def trace(self, name):
+        """(x, y) of the trace ``name`` (of TRACES)."""
+        xs, ys = self._parts[name]
+        return (np.concatenate(xs) if xs else np.empty(0),
+                np.concatenate(ys) if ys else np.empty(0))
+
+
+class RunStats:
+    """What the summary (cosim.results.summary) and the plots need of a run, gathered
+    from its record chunk by chunk (:meth:`add`).
+
+    Parameters
+    ----------
+    columns : list of str
+        The record's columns, "time" first (cosim.master.record_columns).
+    step : float
+        Communication step [s].
+    profile_start : float
+        Start of the analysis window: the front wheel's x from which rows count [m].
+    vane_heights : sequence of float or None
+        Each wheel's vane height [m] (None: a smooth rim), for the time past the vanes.
+    n_max : int
+        Rows the run can have at most (it sets the plotted traces' bins).
+    peak_window : float
+        Window of the window means' peak [s].
+    """
+
+    def __init__(self, columns, step, profile_start, vane_heights, n_max, peak_window):
+        self.columns = list(columns)
+        self.step = float(step)
+        self.profile_start = float(profile_start)
+        self.vane_heights = list(vane_heights)
+        self.rows = 0
+        self.last_time = 0.0
+        self.window_rows = 0
+        self.window_start = self.window_end = None
+        self.front_x_max = -math.inf
+        self.peak_az = 0.0
+        self._sum_az2 = 0.0
+        self.window_means = WindowMeans(step, peak_window)
+        self.spectra = {name: Spectrum(step) for name in
+                        ["rover.chassis.az"] + [f"wheel{i}.contact_radius" for i in WHEELS]}
+        self._sums = dict.fromkeys(MEANS, 0.0)
+        self.radius_range = {i: [math.inf, -math.inf] for i in WHEELS}
+        self.max_sinkage = -math.inf
+        self.deep_rows = 0
+        self.traces = Traces(n_max)
+
+    def add(self, chunk):
+        """Add rows of the record (a 2-D array in ``columns`` order)."""
+        if len(chunk) == 0:
+            return
+        col = {name: chunk[:, j] for j, name in enumerate(self.columns)}
+        self.rows += len(chunk)
+        self.last_time = float(col["time"][-1])
+        # copies: the master reuses the chunk's memory for the next rows
+        self.traces.add({c: col[c].copy() for c in {c for pair in TRACES.values() for c in pair}})
+        front = col["rover.query[1].x"]
+        self.front_x_max = max(self.front_x_max, float(front.max()))
+        mask = front >= self.profile_start
+        if not mask.any():
+            return
+        t = col["time"][mask]
+        if self.window_start is None:
+            self.window_start = float(t[0])
+        self.window_end = float(t[-1])
+        self.window_rows += t.size
+        az = col["rover.chassis.az"][mask]
+        self.peak_az = max(self.peak_az, analysis.peak(az))
+        self._sum_az2 += float(np.sum(az * az))
+        self.window_means.add(t, az)
+        for name, spectrum in self.spectra.items():
+            spectrum.add(col[name][mask])
+        for name in MEANS:
+            self._sums[name] += float(np.sum(col[name][mask]))
+        deep = np.zeros(t.size, dtype=bool)
+        for i, height in zip(WHEELS, self.vane_heights):
+            radius = col[f"wheel{i}.contact_radius"][mask]
+            low, high = self.radius_range[i]
+            self.radius_range[i] = [min(low, float(radius.min())), max(high, float(radius.max()))]
+            sinkage = col[f"wheel{i}.sinkage"][mask]
+            self.max_sinkage = max(self.max_sinkage, float(sinkage.max()))
+            if height is not None:
+                deep |= sinkage > height
+        self.deep_rows += int(np.count_nonzero(deep))
+
+    def finish(self):
+        """Close the plotted traces' last bin; returns self."""
+        self.traces.finish()
+        return self
+
+    def mean(self, name):
+        """Mean of the column ``name`` (of MEANS) over the analysis window."""
+        return self._sums[name] / self.window_rows
+
+    @property
+    def rms_az(self):
+        """RMS of the centroid acceleration over the analysis window [m/s^2]."""
+        return math.sqrt(self._sum_az2 / self.window_rows)
+
+    @classmethod
+    def of(cls, columns, data, **kwargs):
+        """The RunStats of a whole record ``data`` (rows x columns), added in the chunks
+        of RECORD_CHUNK rows the master streams (so the figures are the same bit for
+        bit); ``kwargs``: the other arguments of RunStats."""
+        stats = cls(columns, **kwargs)
+        for start in range(0, len(data), RECORD_CHUNK):
+            stats.add(data[start:start + RECORD_CHUNK])
+        return stats.finish()
