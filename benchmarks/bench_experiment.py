@@ -34,7 +34,7 @@ from cosim.experiment.execute import CaseRunner, ModelChanged  # noqa: E402
 from cosim.experiment.index import Index  # noqa: E402
 from cosim.experiment.spec import parse  # noqa: E402
 from cosim.experiment.sweep import INDEX_FILE, run_sweep  # noqa: E402
-from cosim.results import OUTPUTS  # noqa: E402
+from cosim.outputs.run_summary import OUTPUTS  # noqa: E402
 
 TARGET_SPEEDUP = 1.8
 

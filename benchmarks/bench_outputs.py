@@ -1,5 +1,5 @@
 """Time of writing the default run's ``timeseries.csv``: the compiled writer
-(``cosim.results.write_table``, cosim/csv_rows.c) and numpy.savetxt (its fallback,
+(``cosim.outputs.time_series.write_table``, cosim/csv_rows.c) and numpy.savetxt (its fallback,
 ``write_table_numpy``), side by side in one run, in interleaved rounds so that both see the
 same machine load; the two files are compared byte for byte.
 
@@ -19,7 +19,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from cosim import master, results  # noqa: E402
+from cosim import master  # noqa: E402
+from cosim.outputs import time_series  # noqa: E402
 from cosim.build import ensure_all  # noqa: E402
 
 
@@ -46,13 +47,13 @@ def main():
     parser.add_argument("--surface", default="rough_mare", help="the run's surface")
     args = parser.parse_args()
     ensure_all()
-    if results.csv_formatter() is None:
-        sys.exit(f"error: {results.CSV_LIBRARY} cannot be loaded")
+    if time_series.csv_formatter() is None:
+        sys.exit(f"error: {time_series.CSV_LIBRARY} cannot be loaded")
     result = master.simulate(master.Case(surface=args.surface))
-    writers = {"compiled (write_table)": results.write_table,
-               "numpy.savetxt": results.write_table_numpy}
+    writers = {"compiled (write_table)": time_series.write_table,
+               "numpy.savetxt": time_series.write_table_numpy}
     with tempfile.TemporaryDirectory() as folder:
-        times, loads, paths = rounds(writers, results.csv_header(result.columns),
+        times, loads, paths = rounds(writers, time_series.csv_header(result.columns),
                                      result.data, folder, args.repeat)
         same = len({path.read_bytes() for path in paths.values()}) == 1
         size = paths["numpy.savetxt"].stat().st_size

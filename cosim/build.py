@@ -24,8 +24,8 @@ Each folder ``fmus/<package>/`` holding an FMU script ``<ClassName>.py`` becomes
    next to the module that loads them; elsewhere that module falls back to its Python
    twin (see rover_planar/rover_native.py). For in-process use they are compiled in
    place in the source tree (``build_in_place``, git-ignored).
-6. The master's own C sources, ``cosim/csv_rows.c`` (the row formatter of
-   ``cosim.results.TableWriter``) and ``cosim/master_loop.c`` (the FMI calls of one
+6. The master's own C sources, ``cosim/outputs/csv_rows.c`` (the row formatter of
+   ``cosim.outputs.time_series.TableWriter``) and ``cosim/master_loop.c`` (the FMI calls of one
    communication step of ``cosim.master``), are compiled in place too (``build_master``,
    by ``ensure_all`` and ``python -m cosim.build``); where they are missing the CSV is
    written by numpy.savetxt, with the same bytes, and the steps by the Python loop.
@@ -63,7 +63,8 @@ ROOT = Path(__file__).resolve().parent.parent
 FMU_SOURCES = ROOT / "fmus"
 COMMON = FMU_SOURCES / "common"
 #: The master's C sources (cosim/*.c), compiled in place (build_master).
-MASTER_SOURCES = ROOT / "cosim"
+#: The folders of the master's C sources (build_master): master_loop.c, outputs/csv_rows.c.
+MASTER_SOURCES = (ROOT / "cosim", ROOT / "cosim" / "outputs")
 BUILD_DIR = ROOT / "build" / "fmus"
 #: The folders of the project's Python modules (compile_sources).
 PYTHON_SOURCES = (ROOT / "cosim", FMU_SOURCES)
@@ -223,7 +224,8 @@ def source_hash(script):
 
 
 #: Sources of the master and the figures, hashed into the model version with the FMUs'.
-MODEL_MODULES = ("master.py", "fmi_host.py", "analysis.py", "results.py")
+MODEL_MODULES = ("master.py", "fmi_host.py", "analysis.py", "outputs/stats.py",
+                 "outputs/run_summary.py")
 
 
 def model_version():
@@ -603,7 +605,8 @@ def build_master():
     """Compile the master's C sources in place (MASTER_SOURCES: csv_rows.c, which calls
     the Python C API, so against the building interpreter's Python.h, and master_loop.c)
     where they changed; returns the libraries' paths."""
-    return build_in_place(MASTER_SOURCES, _python_headers())
+    headers = _python_headers()
+    return [library for folder in MASTER_SOURCES for library in build_in_place(folder, headers)]
 
 
 def compile_sources():

@@ -33,7 +33,7 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT / "fmus") not in sys.path:
     sys.path.insert(0, str(ROOT / "fmus"))
 
-from cosim.staging import whole_file  # noqa: E402
+from cosim.outputs.staging import whole_file  # noqa: E402
 from terrain_profile.landing_area import boulders, craters, mesh_export  # noqa: E402
 from terrain_profile.landing_area import LandingAreaConfig, generate, grid_points  # noqa: E402
 

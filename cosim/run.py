@@ -6,12 +6,12 @@ timeseries.csv, summary.json and the PNG plots acceleration, spectrum, profile, 
 (``--outputs data``: no plots; ``--outputs summary``: summary.json only). The plots are
 drawn by a second process (a forked copy of this one where the platform forks, else a new
 Python), started first so that it imports matplotlib while this one imports the master
-and runs (cosim.plot_process).
+and runs (cosim.outputs.plot_process).
 
 The output folder is ``--out DIR``, or by default
 ``results/<surface>-<speed>mh-seed<seed>-<key>``, the key being the first 12 hex digits
 of the SHA-256 of the whole case and backend (the name a sweep gives the same run, see
-cosim.experiment.spec). It is written whole or not at all (cosim.staging): it
+cosim.experiment.spec). It is written whole or not at all (cosim.outputs.staging): it
 holds one run's files, and summary.json says what ran (run_record).
 
 Exit codes: 0 done; 1 an FMU failed during the run (its time series up to then and a
@@ -20,9 +20,6 @@ FMUs, a full disk) or the plots could not be drawn; 2 bad command line or output
 SIGTERM: nothing of the run is written, the output folder is as it was).
 """
 import gc
-import hashlib
-import shlex
-import subprocess
 import sys
 from pathlib import Path
 
@@ -36,19 +33,19 @@ if __name__ == "__main__":  # Ctrl-C and SIGTERM while the modules import: one l
     cli.quiet_interrupts(lambda: globals().get("EARLY_PLOTTER") is not None
                          and EARLY_PLOTTER.cancel())
 
-from cosim.plot_process import PlotProcess, started_early  # noqa: E402  (standard library only)
+from cosim.outputs.plot_process import PlotProcess, started_early  # noqa: E402  (standard library only)
 
 #: The plots' process of ``python cosim/run.py``, started before the imports below, so
 #: that it imports matplotlib while this one imports the master and runs (take_plotter).
 EARLY_PLOTTER = started_early(sys.argv[1:]) if __name__ == "__main__" else None
 
-from cosim import master, results  # noqa: E402
-from cosim.experiment.spec import RESERVED  # noqa: E402
-from cosim.outputs.record import TIMESERIES, StreamedRecord, check_space, check_timeseries  # noqa: E402
+from cosim import master  # noqa: E402
+from cosim.outputs import run_summary  # noqa: E402
+from cosim.outputs.staging import staged  # noqa: E402
+from cosim.outputs.time_series import TIMESERIES, check_space, check_timeseries  # noqa: E402
+from cosim.runs import (DEFAULT_OUT, RESERVED, default_folder, prepare, run_record,  # noqa: E402
+                        save, save_failure, streamed_record, timeseries_of)
 from cosim.ssp.rover import load_case, simulate_case  # noqa: E402
-from cosim.staging import staged  # noqa: E402
-
-DEFAULT_OUT = Path("results")
 
 
 def parse_setting(text):
@@ -94,9 +91,9 @@ def build_parser():
                              f"./{DEFAULT_OUT}/<surface>-<speed>mh-seed<seed>-<key>)")
     parser.add_argument("--direct", action="store_true",
                         help="couple the models in-process without FMI (for comparison)")
-    parser.add_argument("--outputs", choices=results.OUTPUTS, default="all",
+    parser.add_argument("--outputs", choices=run_summary.OUTPUTS, default="all",
                         help="what to write: " + "; ".join(
-                            f"{k}: {v}" for k, v in results.OUTPUTS.items())
+                            f"{k}: {v}" for k, v in run_summary.OUTPUTS.items())
                         + " (default all)")
     parser.add_argument("--timeseries", choices=TIMESERIES, default=None,
                         help="the time series file: csv (timeseries.csv, the default), parquet "
@@ -149,104 +146,6 @@ def case_from_args(args):
     return master.Case(**case, step=args.step, soil=args.soil, settings=settings)
 
 
-# -- what ran --------------------------------------------------------------------------
-def fmu_versions(backend, system=None):
-    """{FMU name: {"sha256": of the FMU file, "source_sha256": of its sources}} of the
-    FMUs a run uses: the built ones ("fmi"; cosim.build.source_hash is what decides a
-    rebuild), the source tree ("direct": no file), or the SSP's ("ssp": its entries)."""
-    from cosim.build import ensure_fmu, file_sha256, fmu_scripts, source_hash
-    names = sorted(set(master.INSTANCES.values()))
-    if backend == "ssp":
-        import zipfile
-        with zipfile.ZipFile(system.path) as archive:
-            entries = {fmu.model: fmu.entry for fmu in system.components.values()}
-            return {name: {"entry": entries[name],
-                           "sha256": hashlib.sha256(archive.read(entries[name])).hexdigest()}
-                    for name in names}
-    scripts = fmu_scripts()
-    versions = {name: {"source_sha256": source_hash(scripts[name])} for name in names}
-    if backend == "fmi":
-        for name in names:
-            versions[name]["sha256"] = file_sha256(ensure_fmu(name))
-    return versions
-
-
-def rerun_command(case, backend, ssp_file=None, parameter_set=None):
-    """The command line that runs ``case`` again (without --out)."""
-    if backend == "ssp":
-        return shlex.join(["python", "cosim/run.py", "--ssp", str(ssp_file),
-                           "--parameter-set", parameter_set])
-    words = ["python", "cosim/run.py", "--surface", case.surface, "--speed", repr(case.speed),
-             "--length", repr(float(case.length)), "--seed", str(case.seed),
-             "--step", repr(float(case.step))]
-    if case.soil is not None:
-        words += ["--soil", case.soil]
-    for instance, values in sorted(case.settings.items()):
-        words += [w for variable, value in sorted(values.items())
-                  for w in ("--set", f"{instance}.{variable}={float(value)!r}")]
-    if backend == "direct":
-        words.append("--direct")
-    return shlex.join(words)
-
-
-def run_record(case, backend, system=None, parameter_set=None):
-    """What ran, for summary.json: enough to run it again.
-
-    Returns a dict: "soil" (the soil set, the FMU's default when the case names none),
-    "settings" ({instance: {variable: value}}: the FMU parameters set beyond the case
-    fields), "backend" ("fmi", "direct" or "ssp"), "ssp" (the archive's path and SHA-256
-    and the parameter set, or None), "fmus" (fmu_versions), "model_version" (the hash of
-    the FMUs' sources and the master's modules, as a sweep's index records it) and
-    "rerun" (rerun_command).
-    """
-    from cosim.build import file_sha256, model_version
-    soil = case.soil if case.soil is not None else next(iter(master.soil_codes()))
-    ssp_record = None
-    if system is not None:
-        ssp_record = {"file": str(system.path), "sha256": file_sha256(system.path),
-                      "parameter_set": parameter_set}
-    return {"soil": soil,
-            "settings": {inst: {var: float(v) for var, v in sorted(values.items())}
-                         for inst, values in sorted(case.settings.items())},
-            "backend": backend, "ssp": ssp_record,
-            "fmus": fmu_versions(backend, system),
-            "model_version": model_version(),
-            "rerun": rerun_command(case, backend, system and system.path, parameter_set)}
-
-
-def default_folder(case, backend, system=None):
-    """``results/<surface>-<speed>mh-seed<seed>-<key>``: the folder a sweep gives the
-    same run (key: SHA-256 of the case and backend; an SSP's backend is its hash)."""
-    from cosim.build import file_sha256
-    from cosim.experiment.spec import Run, run_key
-    parameters = {"surface": case.surface, "speed": case.speed, "length": case.length,
-                  "seed": case.seed, "step": case.step, "soil": case.soil,
-                  "settings": case.settings}
-    if system is not None:
-        backend = f"ssp:{file_sha256(system.path)}"
-    return DEFAULT_OUT / Run(parameters, backend, run_key(parameters, backend)).folder_name
-
-
-# -- checks before any work ------------------------------------------------------------
-def prepare(backend):
-    """Build what the run needs before it starts (the FMUs, or the compiled parts of the
-    in-process models, the master's libraries and the modules' bytecode: cosim.build);
-    RuntimeError naming the problem (an environment error)."""
-    from cosim import build
-    try:
-        if backend == "fmi":
-            build.ensure_all()  # the master's library with the FMUs
-        else:
-            build.build_master()
-            build.compile_sources()
-            if backend == "direct":
-                for script in build.fmu_scripts().values():
-                    build.build_in_place(script.parent)
-    except subprocess.CalledProcessError as exc:
-        raise RuntimeError(f"building the FMUs failed: {shlex.join(exc.cmd)} exited with "
-                           f"status {exc.returncode}") from None
-
-
 # -- the run ---------------------------------------------------------------------------
 def _progress_bar(quiet):
     if quiet or not sys.stderr.isatty():
@@ -261,43 +160,6 @@ def _progress_bar(quiet):
             bar.n = k
             bar.refresh()
     return update, bar
-
-
-def timeseries_of(outputs, timeseries=None):
-    """The time series format a run with ``outputs`` (a key of results.OUTPUTS) writes:
-    ``timeseries`` (a key of TIMESERIES; default csv), None for a summary-only run."""
-    return None if outputs == "summary" else timeseries or "csv"
-
-
-def streamed_record(folder, case, outputs="all", timeseries=None):
-    """The record of a run writing into ``folder`` (cosim.outputs.record.StreamedRecord):
-    the time series files of ``outputs`` and ``timeseries`` (timeseries_of) as the run
-    goes, and the figures' statistics."""
-    return StreamedRecord(folder, case, timeseries_of(outputs, timeseries))
-
-
-def save(result, folder, record=None, outputs="all", plotter=None):
-    """Write the summary (with ``record``, what ran) and plots (``outputs``: a key of
-    results.OUTPUTS) of a run whose time series went into ``folder`` as it ran
-    (streamed_record); returns the summary. With ``plotter`` (a
-    cosim.plot_process.PlotProcess) the plots are drawn there."""
-    figures = results.summary(result, record)
-    if outputs == "all" and plotter is not None:
-        plotter.send(result, figures, folder)
-    results.write_summary(figures, folder / "summary.json")
-    if outputs == "all":
-        if plotter is None:
-            results.write_plots(result, figures, folder)
-        else:
-            plotter.wait()
-    return figures
-
-
-def save_failure(result, folder, record, error):
-    """Write a summary saying that the run failed (its time series up to the failure
-    went into ``folder`` as it ran)."""
-    results.write_summary(results.failure_summary(result, record, str(error)),
-                          folder / "summary.json")
 
 
 def print_summary(figures, folder):
@@ -329,7 +191,7 @@ def main(argv=None):
 
 
 def take_plotter(outputs):
-    """The plots' process of a run with ``outputs`` (a key of results.OUTPUTS): the one
+    """The plots' process of a run with ``outputs`` (a key of run_summary.OUTPUTS): the one
     started early (EARLY_PLOTTER), else a new one; None, the early one cancelled, for a
     run without plots."""
     global EARLY_PLOTTER
@@ -363,7 +225,7 @@ def _main(argv):
         if timeseries is not None:
             check_timeseries(timeseries)
         folder = args.out if args.out is not None else default_folder(case, backend, system)
-        results.check_run_folder(folder)
+        run_summary.check_run_folder(folder)
         cli.writable_folder(folder.parent)
         check_space(folder.parent, master.nominal_rows(case), timeseries)
     except ValueError as exc:
@@ -426,7 +288,7 @@ def _run_with(plotter, args, case, backend, system, parameter_set, folder, flag)
         else:
             try:
                 figures = save(result, staging, what_ran, args.outputs, plotter)
-            except results.NoAnalysisWindow as exc:  # the run's outcome: kept, exit 1
+            except run_summary.NoAnalysisWindow as exc:  # the run's outcome: kept, exit 1
                 save_failure(result, staging, what_ran, exc)
                 failure = exc
     if failure is not None:

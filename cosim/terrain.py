@@ -28,7 +28,7 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT / "fmus") not in sys.path:
     sys.path.insert(0, str(ROOT / "fmus"))
 
-from cosim.staging import whole_file  # noqa: E402
+from cosim.outputs.staging import whole_file  # noqa: E402
 from terrain_profile import psd, synthesis  # noqa: E402
 from terrain_profile.profile import (DEFAULT_LENGTH, DEFAULT_RESOLUTION,  # noqa: E402
                                      DEFAULT_RUN_IN, SURFACES, build_profile)

@@ -1,4 +1,4 @@
-"""FMI Cross-Check artifacts (cosim/crosscheck.py): they follow the rules, every FMU
+"""FMI Cross-Check artifacts (cosim/studies/crosscheck.py): they follow the rules, every FMU
 replays its reference in fmpy, and the standalone replays reproduce the coupled run
 the inputs were recorded from."""
 import numpy as np
@@ -6,7 +6,8 @@ import pytest
 from fmpy import read_model_description, simulate_fmu
 from fmpy.util import read_csv, read_ref_opt_file
 
-from cosim import crosscheck, master
+from cosim import master
+from cosim.studies import crosscheck
 from cosim.build import ensure_fmu
 
 REGENERATE = ("if the change of the model is intended, regenerate the references with "

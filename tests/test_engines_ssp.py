@@ -380,12 +380,12 @@ def compare_archive(folder):
     """Print, for the archive ``python -m cosim.ssp write`` writes (into ``folder``), run
     at the step it declares, set rough_mare_200, every engine's peak and RMS of
     chassis.az against our master's over the master's analysis window."""
-    from cosim import results
+    from cosim.outputs import run_summary
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     path = write_ssp(folder / "rover.ssp", standard_cases())
     _, ours = simulate_ssp(path, DEFAULT_SET)
-    figures = results.summary(ours)
+    figures = run_summary.summary(ours)
     t0, t1 = figures["window_s"]
     print(f"archive step {ours.case.step:g} s, window {t0:.4g} to {t1:.4g} s: ours peak "
           f"{figures['peak_az_m_s2']:.4g} m/s2, RMS {figures['rms_az_m_s2']:.4g} m/s2", flush=True)

@@ -207,3 +207,13 @@ def test_a_speed_just_out_of_range_is_named_with_its_digits():
     """Issue 25: 3600.0001 m/h was reported as "3600", inside the range it names."""
     with pytest.raises(SpecError, match=r"speed 3600.0001 m/h is out of range"):
         parse(SMALL.replace("speed = [100, 200.0]", "speed = [3600.0001]"))
+
+
+def test_a_run_folder_names_the_speed_with_all_its_digits():
+    """Issue 25: 3600.0001 m/h was named 3600 (%g) in the folder and so in the messages
+    that name it (an interrupted run's)."""
+    from cosim.runs import Run, number_text
+    assert [number_text(v) for v in (200.0, 0.5, 3600.0001, 1e-05, 123.4567891)] == \
+        ["200", "0.5", "3600.0001", "1e-05", "123.4567891"]
+    run = Run({"surface": "flat", "speed": 3600.0001, "seed": 1}, "fmi", "ab" * 32)
+    assert run.folder_name == "flat-3600.0001mh-seed1-abababababab"

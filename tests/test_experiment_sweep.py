@@ -19,7 +19,7 @@ from cosim.experiment.execute import DaskPool, ModelChanged, PoolError
 from cosim.experiment.index import Index, RunIndexError
 from cosim.experiment.spec import SpecError, check_against_model, parse
 from cosim.experiment.sweep import INDEX_FILE, SweepBusy, run_sweep, sweep_lock, write_report
-from cosim.results import OUTPUT_FILES
+from cosim.outputs.run_summary import OUTPUT_FILES
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -504,3 +504,30 @@ def test_a_sweep_refuses_a_folder_of_other_files_and_a_foreign_index(tmp_path):
         sweep(foreign)
     with sqlite3.connect(foreign / INDEX_FILE) as db:
         assert [r[0] for r in db.execute("SELECT name FROM sqlite_master")] == ["customers"]
+
+
+#: A local pool whose new worker gets a Ctrl-C (SIGINT) while it starts.
+CTRL_C_AT_START = """
+import os, signal, sys
+sys.path.insert(0, {root!r})
+from cosim.experiment.execute import LocalPool
+
+if __name__ == "__main__":
+    pool = LocalPool(1)
+    future = pool.submit(os.getpid)
+    for process in list(pool._executor._processes.values()):
+        os.kill(process.pid, signal.SIGINT)
+    print(future.result() > 0)
+    pool.close()
+"""
+
+
+def test_a_ctrl_c_while_a_worker_starts_leaves_it_running_and_silent(tmp_path):
+    """Issue 25: a Ctrl-C while the local workers started ended them with a traceback of
+    their own (multiprocessing's spawn bootstrap) after the sweep's one line. They start
+    with SIGINT held back, which they then ignore: the worker runs, nothing is printed."""
+    script = tmp_path / "ctrl_c.py"
+    script.write_text(CTRL_C_AT_START.format(root=str(ROOT)))
+    done = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                          timeout=120)
+    assert (done.returncode, done.stdout, done.stderr) == (0, "True\n", "")

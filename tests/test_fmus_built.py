@@ -268,7 +268,7 @@ def test_compile_sources_writes_the_bytecode_python_then_uses(tmp_path, monkeypa
 
 def test_after_ensure_all_the_run_modules_are_not_compiled_at_import():
     ensure_all()
-    assert _compiled_at_import(build.ROOT, "cosim.master", "cosim.results", "cosim.run") == []
+    assert _compiled_at_import(build.ROOT, "cosim.master", "cosim.outputs.run_summary", "cosim.runs") == []
 
 
 def test_source_hash_follows_every_change_of_the_sources(tmp_path, monkeypatch):

@@ -1,5 +1,5 @@
 """The spectrum table of cosim.paper_cases: identified lines and the terrain band per run."""
-from cosim.paper_cases import lines_table
+from cosim.studies.paper_cases import lines_table
 
 
 def test_lines_table_reports_lines_and_band_apart():
@@ -18,7 +18,7 @@ def test_lines_table_reports_lines_and_band_apart():
 
 
 def test_case_table_gives_the_20_ms_window_peak_beside_the_step_means():
-    from cosim.paper_cases import table
+    from cosim.studies.paper_cases import table
     figures = {"peak_az_g": 0.0744, "peak_az_20ms_g": 0.0707, "rms_az_g": 0.0077,
                "dominant_frequency_hz": 2.54, "mean_speed_m_per_h": 200.3,
                "max_sinkage_m": 0.0137, "mean_slip": 0.171, "complete": True}

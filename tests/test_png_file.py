@@ -1,4 +1,4 @@
-"""cosim.png_file: PNG files that Pillow decodes to the pixels written, and the run's
+"""cosim.outputs.png_file: PNG files that Pillow decodes to the pixels written, and the run's
 plots with the pixels, resolution and text of matplotlib's savefig."""
 import io
 import struct
@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from cosim import results
-from cosim.png_file import png_bytes, write_png
+from cosim.outputs import run_plots, run_summary
+from cosim.outputs.png_file import png_bytes, write_png
 
 
 def chunks(data):
@@ -71,8 +71,8 @@ def test_the_run_plots_have_the_pixels_and_metadata_of_savefig(tmp_path, monkeyp
     from test_results_plots import synthetic_result
 
     result = synthetic_result()
-    figures = results.summary(result)
-    ours = results.write_plots(result, figures, tmp_path)
+    figures = run_summary.summary(result)
+    ours = run_plots.write_plots(result, figures, tmp_path)
     saved = {}
 
     def savefig(fig, path):
@@ -80,8 +80,8 @@ def test_the_run_plots_have_the_pixels_and_metadata_of_savefig(tmp_path, monkeyp
         fig.savefig(saved[path.name])
         return path
 
-    monkeypatch.setattr(results, "_save", savefig)
-    results.write_plots(result, figures, tmp_path)
+    monkeypatch.setattr(run_plots, "_save", savefig)
+    run_plots.write_plots(result, figures, tmp_path)
     for path in ours:
         mine, theirs = Image.open(path), Image.open(saved[path.name])
         assert theirs.mode == "RGBA" and mine.mode == "RGB"  # opaque figures

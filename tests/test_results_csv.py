@@ -1,9 +1,9 @@
-"""The CSV writer (cosim.results.write_table): the compiled row formatter (cosim/csv_rows.c)
+"""The CSV writer (cosim.outputs.time_series.write_table): the compiled row formatter (cosim/csv_rows.c)
 and its fallback, numpy.savetxt, write the same bytes."""
 import numpy as np
 import pytest
 
-from cosim import results
+from cosim.outputs import time_series
 
 HEADER = '"time [s]","a [m]","b [1]"'
 #: Values each formatted on a path of its own: zeros, nan, inf, subnormals, the extremes,
@@ -33,10 +33,10 @@ def table(seed):
 def write(tmp_path, data, compiled):
     path = tmp_path / f"{'compiled' if compiled else 'numpy'}.csv"
     if compiled:
-        assert results.csv_formatter() is not None, "cosim/csv_rows.so is not built"
-        results.write_table(path, HEADER, data)
+        assert time_series.csv_formatter() is not None, "cosim/csv_rows.so is not built"
+        time_series.write_table(path, HEADER, data)
     else:
-        results.write_table_numpy(path, HEADER, data)
+        time_series.write_table_numpy(path, HEADER, data)
     return path.read_bytes()
 
 
@@ -55,9 +55,9 @@ def test_chunks_of_the_longest_values(tmp_path):
     """More rows than one call formats (CSV_CHUNK), each value as long as a value gets:
     the buffer bound CSV_VALUE_BYTES holds."""
     longest = -1.234567891e-308
-    assert len("%.10g" % longest) + 1 == results.CSV_VALUE_BYTES
-    data = np.full((2 * results.CSV_CHUNK + 7, 5), longest)
-    data[results.CSV_CHUNK, 2] = 3.0
+    assert len("%.10g" % longest) + 1 == time_series.CSV_VALUE_BYTES
+    data = np.full((2 * time_series.CSV_CHUNK + 7, 5), longest)
+    data[time_series.CSV_CHUNK, 2] = 3.0
     compiled = write(tmp_path, data, compiled=True)
     assert compiled == write(tmp_path, data, compiled=False)
     assert compiled.count(b"\n") == data.shape[0] + 1
@@ -77,8 +77,8 @@ def test_without_the_library_numpy_writes(tmp_path, monkeypatch):
     falls back to numpy.savetxt: the same bytes."""
     data = table(seed=2)
     expected = write(tmp_path, data, compiled=True)
-    monkeypatch.setattr(results, "CSV_LIBRARY", tmp_path / "missing.so")
-    assert results.csv_formatter() is None
+    monkeypatch.setattr(time_series, "CSV_LIBRARY", tmp_path / "missing.so")
+    assert time_series.csv_formatter() is None
     path = tmp_path / "fallback.csv"
-    results.write_table(path, HEADER, data)
+    time_series.write_table(path, HEADER, data)
     assert path.read_bytes() == expected

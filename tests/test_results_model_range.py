@@ -2,7 +2,8 @@
 outside the wheel-soil model's range, with the vane height of the settings."""
 import numpy as np
 
-from cosim import master, results
+from cosim import master
+from cosim.outputs import run_summary
 
 
 def deep_result(settings=None):
@@ -15,14 +16,14 @@ def deep_result(settings=None):
     sinkage = np.full((n, 3), 0.005)
     sinkage[40:50, 1] = 0.025
     sinkage[60:80, 2] = 0.015
-    for i in results.WHEELS:
+    for i in run_summary.WHEELS:
         data[:, columns.index(f"wheel{i}.sinkage")] = sinkage[:, i - 1]
     case = master.Case(surface="flat", step=0.01, settings=settings or {})
     return master.Result(case, columns, data, 0.0, 10.0)
 
 
 def past_vanes(settings=None):
-    return results.summary(deep_result(settings))["sinkage_past_vanes_s"]
+    return run_summary.summary(deep_result(settings))["sinkage_past_vanes_s"]
 
 
 def test_time_past_the_vanes_counts_the_steps_any_wheel_is_deeper_than_its_vanes():

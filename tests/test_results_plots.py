@@ -1,4 +1,4 @@
-"""The PNGs of a run (cosim.results.write_plots and its PlotProcess) on a synthetic record."""
+"""The PNGs of a run (cosim.outputs.run_plots.write_plots and its PlotProcess) on a synthetic record."""
 import os
 import subprocess
 import sys
@@ -7,8 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cosim import master, results
-from cosim.plot_process import PLOT_GROUPS, PlotProcess, started_early
+from cosim import master
+from cosim.outputs import run_plots, run_summary
+from cosim.outputs.plot_process import PLOT_GROUPS, PlotProcess, started_early
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -16,9 +17,9 @@ SCRIPT = """
 import sys
 sys.path.insert(0, "tests")
 from test_results_plots import synthetic_result
-from cosim import results
+from cosim.outputs import run_plots, run_summary
 result = synthetic_result()
-paths = results.write_plots(result, results.summary(result), sys.argv[1])
+paths = run_plots.write_plots(result, run_summary.summary(result), sys.argv[1])
 print(sorted(p.name for p in paths), "matplotlib.pyplot" in sys.modules)
 """
 
@@ -65,13 +66,13 @@ def plot_process(request, monkeypatch):
 
 def test_plot_process_draws_the_same_pngs_without_cosim_master(tmp_path, plot_process):
     result = synthetic_result()
-    figures = results.summary(result)
+    figures = run_summary.summary(result)
     plotter = LightPlotProcess()
     assert len(plotter._processes) == (1 if plot_process else len(PLOT_GROUPS))
     (tmp_path / "child").mkdir()
     (tmp_path / "here").mkdir()
     plotter.send(result, figures, tmp_path / "child")
-    results.write_plots(result, figures, tmp_path / "here")
+    run_plots.write_plots(result, figures, tmp_path / "here")
     plotter.wait()
     for name in ("acceleration", "spectrum", "profile", "forces"):
         assert (tmp_path / "child" / f"{name}.png").read_bytes() == \
@@ -81,7 +82,7 @@ def test_plot_process_draws_the_same_pngs_without_cosim_master(tmp_path, plot_pr
 def test_plot_process_failure_is_reported_and_an_unused_one_ends(tmp_path, plot_process):
     result = synthetic_result()
     plotter = LightPlotProcess()
-    plotter.send(result, results.summary(result), tmp_path / "missing")
+    plotter.send(result, run_summary.summary(result), tmp_path / "missing")
     with pytest.raises(RuntimeError, match="the plots could not be drawn: .*missing"):
         plotter.wait()
     unused = LightPlotProcess()
@@ -96,7 +97,7 @@ def test_a_failure_of_the_second_group_is_reported(tmp_path, plot_process):
     result = synthetic_result()
     (tmp_path / "spectrum.png").mkdir()
     plotter = LightPlotProcess()
-    plotter.send(result, results.summary(result), tmp_path)
+    plotter.send(result, run_summary.summary(result), tmp_path)
     with pytest.raises(RuntimeError, match="the plots could not be drawn: "
                                            "IsADirectoryError.*spectrum.png"):
         plotter.wait()
@@ -106,12 +107,12 @@ def test_a_failure_of_the_second_group_is_reported(tmp_path, plot_process):
 
 def test_plots_can_be_drawn_by_name_and_an_unknown_name_is_refused(tmp_path):
     result = synthetic_result()
-    figures = results.summary(result)
-    paths = results.write_plots(result, figures, tmp_path, names=("spectrum.png",))
+    figures = run_summary.summary(result)
+    paths = run_plots.write_plots(result, figures, tmp_path, names=("spectrum.png",))
     assert [p.name for p in paths] == ["spectrum.png"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["spectrum.png"]
     with pytest.raises(ValueError, match="unknown plots \\['speed.png'\\]"):
-        results.write_plots(result, figures, tmp_path, names=("speed.png",))
+        run_plots.write_plots(result, figures, tmp_path, names=("speed.png",))
 
 
 def test_figures_made_in_advance_give_the_same_pngs(tmp_path):
@@ -119,13 +120,13 @@ def test_figures_made_in_advance_give_the_same_pngs(tmp_path):
     while the co-simulation runs) draws the PNGs byte for byte as a figure made with
     the data."""
     result = synthetic_result()
-    figures = results.summary(result)
+    figures = run_summary.summary(result)
     (tmp_path / "plain").mkdir()
     (tmp_path / "blank").mkdir()
-    plain = results.write_plots(result, figures, tmp_path / "plain")
-    blanks = results.blank_figures(results.PLOTS)
+    plain = run_plots.write_plots(result, figures, tmp_path / "plain")
+    blanks = run_plots.blank_figures(run_plots.PLOTS)
     assert len(blanks["spectrum.png"][0].axes[0].xaxis.minorTicks) == 40
-    made = results.write_plots(result, figures, tmp_path / "blank", blanks=blanks)
+    made = run_plots.write_plots(result, figures, tmp_path / "blank", blanks=blanks)
     assert blanks == {}  # every blank figure was used
     for a, b in zip(plain, made):
         assert a.name == b.name and a.read_bytes() == b.read_bytes()
@@ -159,8 +160,8 @@ def test_blank_figures_stop_when_the_run_has_come():
     def ready():
         asked.append(1)
         return len(asked) > 2
-    blanks = results.blank_figures(results.PLOTS, ready=ready)
-    assert list(blanks) == list(results.PLOTS[:2])
+    blanks = run_plots.blank_figures(run_plots.PLOTS, ready=ready)
+    assert list(blanks) == list(run_plots.PLOTS[:2])
 
 
 def test_summary_json_is_strict_json_with_undefined_figures_as_null(tmp_path):
@@ -172,9 +173,9 @@ def test_summary_json_is_strict_json_with_undefined_figures_as_null(tmp_path):
     import warnings
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        figures = results.summary(synthetic_result())
+        figures = run_summary.summary(synthetic_result())
     assert math.isnan(figures["spectrum"]["bounce_mode_hz"])
-    results.write_summary(figures, tmp_path / "summary.json")
+    run_summary.write_summary(figures, tmp_path / "summary.json")
 
     def refuse(constant):
         raise ValueError(f"{constant} is not JSON")
@@ -189,7 +190,7 @@ IN_A_PROCESS_WITH_THREADS = """
 import sys, threading
 sys.path.insert(0, "tests")
 from test_results_plots import LightPlotProcess, synthetic_result
-from cosim import results
+from cosim.outputs import run_plots, run_summary
 release = threading.Event()
 waiting = [threading.Thread(target=release.wait) for _ in range(int(sys.argv[2]))]
 for thread in waiting:
@@ -197,7 +198,7 @@ for thread in waiting:
 plotter = LightPlotProcess()
 (started,) = plotter._processes
 result = synthetic_result()
-plotter.send(result, results.summary(result), sys.argv[1])
+plotter.send(result, run_summary.summary(result), sys.argv[1])
 plotter.wait()
 release.set()
 import pathlib
@@ -216,11 +217,11 @@ def test_the_plot_process_is_a_copy_of_a_process_without_other_threads(tmp_path,
     out = subprocess.run([sys.executable, "-c", IN_A_PROCESS_WITH_THREADS, str(tmp_path),
                           str(threads)], capture_output=True, text=True, check=True,
                          cwd=ROOT, timeout=300)
-    assert out.stdout.strip().splitlines()[-1] == f"{kind} {sorted(results.PLOTS)}"
+    assert out.stdout.strip().splitlines()[-1] == f"{kind} {sorted(run_plots.PLOTS)}"
 
 
 def test_a_copy_that_is_never_sent_a_run_ends_and_one_killed_reports_its_signal():
-    from cosim import plot_process
+    from cosim.outputs import plot_process
     if not PlotProcess.FORK:
         pytest.skip("the platform does not fork")
     code = "import sys\nsys.stdin.buffer.read()\nprint('x', file=sys.stderr)\n"

@@ -1,9 +1,10 @@
-"""The summary's vane line (cosim.results.spectrum_figures, through the summary): the mean rate of the contact
+"""The summary's vane line (cosim.outputs.run_summary.spectrum_figures, through the summary): the mean rate of the contact
 radius' ripple, also when the spin rate wanders and spreads that ripple over a band."""
 import numpy as np
 import pytest
 
-from cosim import analysis, master, results
+from cosim import analysis, master
+from cosim.outputs import run_summary
 
 DT = 0.02
 COUNT = 12          # WheelSoil's default vane.count
@@ -17,7 +18,7 @@ def synthetic_result(omega, order=1):
     columns = ["time", "rover.chassis.vx", "rover.chassis.az"]
     data = [np.arange(n) * DT, np.full(n, 200.0 * master.MPH),
             0.01 * np.sin(2 * np.pi * 2.6 * np.arange(n) * DT)]
-    for i in results.WHEELS:
+    for i in run_summary.WHEELS:
         columns += [f"rover.wheel[{i}].omega", f"wheel{i}.contact_radius",
                     f"wheel{i}.stiffness", f"wheel{i}.unload.stiffness",
                     f"wheel{i}.normal_force"]
@@ -32,7 +33,7 @@ def synthetic_result(omega, order=1):
 
 
 def figures(result):
-    return results.summary(result)["spectrum"]
+    return run_summary.summary(result)["spectrum"]
 
 
 def test_a_wandering_spin_rate_gives_the_mean_passing_rate_not_the_tallest_bin():

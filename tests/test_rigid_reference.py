@@ -1,11 +1,11 @@
-"""The rigid-contact reference (cosim/rigid_reference.py): Adams' STEP, IMPACT and
+"""The rigid-contact reference (cosim/studies/rigid_reference.py): Adams' STEP, IMPACT and
 contact friction, the facets, and the forces on a vaned wheel on flat ground."""
 import math
 
 import numpy as np
 import pytest
 
-from cosim import rigid_reference as ref
+from cosim.studies import rigid_reference as ref
 from terrain_profile.profile import build_profile
 
 

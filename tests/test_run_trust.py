@@ -121,14 +121,15 @@ def test_folder_with_files_that_are_not_a_runs_is_refused(tmp_path):
 def test_full_disk_leaves_the_earlier_run_and_exits_1(tmp_path, monkeypatch, capsys):
     import errno
 
-    from cosim import results, run as run_module
+    from cosim import run as run_module
+    from cosim.outputs import time_series
     out = tmp_path / "out"
     out.mkdir()
     (out / "summary.json").write_text('{"earlier": true}')
 
     def full(*args, **kwargs):  # (the CSV as it streams: the plots are drawn elsewhere)
         raise OSError(errno.ENOSPC, "No space left on device", "timeseries.csv")
-    monkeypatch.setattr(results.TableWriter, "write", full)
+    monkeypatch.setattr(time_series.TableWriter, "write", full)
     assert run_module.main([*SHORT, "--direct", "--out", str(out)]) == 1
     err = capsys.readouterr().err
     assert err.startswith("error: No space left on device: timeseries.csv") and \
@@ -266,7 +267,7 @@ def test_a_full_disk_leaves_no_partial_archive(tmp_path, monkeypatch, capsys):
 
 @pytest.mark.parametrize("module, writer, args", [
     ("terrain", "write_csv", ["--surface", "flat"]),
-    ("wheel_soil_plots", "plot_drawbar_pull", []),
+    ("studies.wheel_soil_plots", "plot_drawbar_pull", []),
 ])
 def test_full_disk_is_one_line_and_exit_1(module, writer, args, tmp_path, monkeypatch, capsys):
     import errno
@@ -301,7 +302,8 @@ def test_ctrl_c_says_interrupted_keeps_the_earlier_run_and_exits_130(tmp_path):
 
 
 def test_paper_cases_interrupted_keeps_the_cases_run(tmp_path):
-    from cosim import cli, master, paper_cases
+    from cosim import cli, master
+    from cosim.studies import paper_cases
     cases = [master.Case(surface="flat", speed=800.0, length=0.3) for _ in range(2)]
     flag = cli.InterruptFlag()
 
@@ -315,7 +317,8 @@ def test_paper_cases_interrupted_keeps_the_cases_run(tmp_path):
 
 
 def test_paper_cases_failed_case_replaces_its_folder_whole(tmp_path):
-    from cosim import master, paper_cases
+    from cosim import master
+    from cosim.studies import paper_cases
     folder = tmp_path / "flat_800"
     folder.mkdir()
     (folder / "summary.json").write_text('{"earlier": true}')

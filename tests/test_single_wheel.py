@@ -10,10 +10,10 @@ import sys
 
 import pytest
 
-from cosim import single_wheel
+from cosim.studies import single_wheel
 from cosim.build import ensure_fmu
 from cosim.fmi_host import FmuInstance
-from cosim.validation import load_series
+from cosim.studies.validation import load_series
 from wheel_soil.WheelSoil import OUTPUTS
 
 DING = ["--radius", "0.15735", "--width", "0.165", "--load", "80", "--gravity", "9.81",

@@ -211,8 +211,8 @@ def test_the_stop_time_covers_the_analysis_window():
     """The default case's stop time ends after the master's analysis window (the rear
     wheel leaving the section), at the archive's step (issue 26: 216 s ended before the
     window's 216.02 s)."""
-    from cosim import results
+    from cosim.outputs import run_summary
     from cosim.ssp.cases import DEFAULT_SET, nominal_stop_time, standard_cases
     case = standard_cases()[DEFAULT_SET]
     run = master.simulate(dataclasses.replace(case, step=master.DEFAULT_STEP))
-    assert results.summary(run)["window_s"][1] < nominal_stop_time(case) == 221.0
+    assert run_summary.summary(run)["window_s"][1] < nominal_stop_time(case) == 221.0

@@ -1,4 +1,4 @@
-"""Run folders are staged beside their destination (cosim.staging): the staging folder of
+"""Run folders are staged beside their destination (cosim.outputs.staging): the staging folder of
 a process killed outright (kill -9) is removed by the next run or sweep into the same
 parent folder, while that of a live writer, of another process, is kept."""
 import os
@@ -7,14 +7,14 @@ import subprocess
 import sys
 from pathlib import Path
 
-from cosim.staging import LOCK_SUFFIX, remove_stale, staged
+from cosim.outputs.staging import LOCK_SUFFIX, remove_stale, staged
 
 ROOT = Path(__file__).resolve().parent.parent
 #: A writer that stages ``argv[1]``, writes into it, says where and waits to be killed.
 WRITER = f"""
 import sys, time
 sys.path[:0] = [{str(ROOT)!r}]
-from cosim.staging import staged
+from cosim.outputs.staging import staged
 with staged(sys.argv[1]) as folder:
     (folder / "timeseries.csv").write_text("time\\n0.0\\n")
     print(folder, flush=True)

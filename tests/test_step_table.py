@@ -1,7 +1,7 @@
-"""The communication-step table (cosim/step_table.py) from a step study's run folders."""
+"""The communication-step table (cosim/studies/step_table.py) from a step study's run folders."""
 import json
 
-from cosim import step_table
+from cosim.studies import step_table
 
 
 def write_run(folder, name, surface, speed, step, status="done", complete=True, **figures):

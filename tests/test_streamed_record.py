@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from cosim import analysis, master, results
+from cosim import analysis, master
+from cosim.outputs import run_plots, run_summary, time_series
 from cosim.outputs import stats
 from cosim.outputs.record import StreamedRecord
 
@@ -120,8 +121,8 @@ def test_streamed_run_gives_the_kept_runs_figures_and_files(kept_and_streamed, t
 
     kept, streamed, folder = kept_and_streamed
     assert streamed.data is None and len(kept.data) > 2 * stats.RECORD_CHUNK
-    assert results.summary(streamed) == results.summary(kept)
-    results.write_table(tmp_path / "kept.csv", results.csv_header(kept.columns), kept.data)
+    assert run_summary.summary(streamed) == run_summary.summary(kept)
+    time_series.write_table(tmp_path / "kept.csv", time_series.csv_header(kept.columns), kept.data)
     assert (folder / "timeseries.csv").read_bytes() == (tmp_path / "kept.csv").read_bytes()
     table = pq.read_table(folder / "timeseries.parquet")
     assert table.column_names == kept.columns
@@ -133,11 +134,11 @@ def test_streamed_run_gives_the_kept_runs_figures_and_files(kept_and_streamed, t
 
 def test_streamed_run_draws_the_kept_runs_plots(kept_and_streamed, tmp_path):
     kept, streamed, _ = kept_and_streamed
-    figures = results.summary(kept)
+    figures = run_summary.summary(kept)
     for name, result in (("kept", kept), ("streamed", streamed)):
-        results.write_plots(result, figures, tmp_path / name if
+        run_plots.write_plots(result, figures, tmp_path / name if
                             (tmp_path / name).mkdir() is None else None)
-    for png in results.PLOTS:
+    for png in run_plots.PLOTS:
         assert (tmp_path / "kept" / png).read_bytes() == (tmp_path / "streamed" / png).read_bytes()
 
 

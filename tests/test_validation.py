@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from cosim import climb, validation
-from cosim.single_wheel import ROVER_LOAD, semistep_wheel, steady_state
+from cosim.studies import climb, validation
+from cosim.studies.single_wheel import ROVER_LOAD, semistep_wheel, steady_state
 from wheel_soil.contact import WheelSoilModel
 from wheel_soil.interaction import DING_2011
 from wheel_soil.soils import SOIL_SETS
@@ -90,7 +90,7 @@ def test_tip_load_is_the_issues_hand_calculation():
     kphi) z^n t b = (1400 / 0.004 + 820000) 0.009 0.004 0.1225 = 5.2 N, the issue's
     "about 5 N"; averaged over the vane phase, with the tip's neighbours out of the
     soil and the tip at the bottom only part of the time, 4.5 N."""
-    from cosim.single_wheel import semistep_wheel
+    from cosim.studies.single_wheel import semistep_wheel
     from wheel_soil.soils import SOIL_SETS
     soil = SOIL_SETS["lrv_medium"]
     single = (soil.kc / 0.004 + soil.kphi) * 0.009 * 0.004 * 0.1225

@@ -5,7 +5,7 @@ import math
 
 import pytest
 
-from cosim import wheel_soil_plots as plots
+from cosim.studies import wheel_soil_plots as plots
 from wheel_soil.bekker import static_sinkage
 from wheel_soil.interaction import DING_2011
 from wheel_soil.performance import rigid_wheel_performance, steady_model

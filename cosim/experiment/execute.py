@@ -15,7 +15,7 @@ Either way a run lost with a worker together with other runs is run again alone,
 only the run that kills its worker is recorded as failed (see ``dispatch``).
 
 In both cases only the sweep's process writes the index; a worker writes the run's folder
-(staged: under a temporary name, renamed into place when complete, cosim.staging) and
+(staged: under a temporary name, renamed into place when complete, cosim.outputs.staging) and
 returns its outcome.
 """
 import ctypes
@@ -27,12 +27,13 @@ import threading
 import time
 import traceback
 from collections import deque
+from contextlib import contextmanager
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
 from cosim.experiment import spec as experiment_spec
-from cosim.staging import staged
+from cosim.outputs.staging import staged
 
 
 class PoolError(RuntimeError):
@@ -43,7 +44,7 @@ class PoolError(RuntimeError):
 # -- the run function ------------------------------------------------------------------
 class CaseRunner:
     """Runs one case with ``cosim.master.simulate`` and writes its folder with
-    ``cosim.run.save`` (timeseries.csv, summary.json with what ran, the PNGs, as
+    ``cosim.runs.save`` (timeseries.csv, summary.json with what ran, the PNGs, as
     ``outputs`` says), as the command line does; a run an FMU stops leaves its time series
     and a summary saying so.
 
@@ -52,7 +53,7 @@ class CaseRunner:
     backend : str
         "fmi" (the built FMUs through fmpy) or "direct" (the FMU classes in-process).
     outputs : str
-        What each run writes, a key of ``cosim.results.OUTPUTS`` ("all", "data",
+        What each run writes, a key of ``cosim.outputs.run_summary.OUTPUTS`` ("all", "data",
         "summary").
     """
 
@@ -110,20 +111,21 @@ class CaseRunner:
 
     def __call__(self, parameters, folder):
         """Run one case into ``folder``; returns its summary figures."""
-        from cosim import master, results, run
+        from cosim import master, runs
+        from cosim.outputs import run_summary
         case = master.Case(**parameters)
         backend = master.FmiBackend() if self.backend == "fmi" else master.DirectBackend()
         try:
-            result = master.simulate(case, backend, record=run.streamed_record(
+            result = master.simulate(case, backend, record=runs.streamed_record(
                 Path(folder), case, self.outputs))
         except master.SimulationFailed as exc:
-            run.save_failure(exc.result, Path(folder), run.run_record(case, self.backend), exc)
+            runs.save_failure(exc.result, Path(folder), runs.run_record(case, self.backend), exc)
             raise
         try:
-            return run.save(result, Path(folder), run.run_record(case, self.backend),
+            return runs.save(result, Path(folder), runs.run_record(case, self.backend),
                             self.outputs)
-        except results.NoAnalysisWindow as exc:  # kept as a failed run, its record with it
-            run.save_failure(result, Path(folder), run.run_record(case, self.backend), exc)
+        except run_summary.NoAnalysisWindow as exc:  # kept as a failed run, its record with it
+            runs.save_failure(result, Path(folder), runs.run_record(case, self.backend), exc)
             raise
 
 
@@ -202,9 +204,31 @@ def _die_with_parent(parent):
 
 def _worker_init(parent):
     """Worker initializer: Ctrl-C is the sweep's to handle (it stops the workers); the
-    worker ends with the sweep's process (_die_with_parent)."""
+    worker ends with the sweep's process (_die_with_parent). The worker started with
+    SIGINT blocked (_signals_held): ignored now, it is unblocked, and a Ctrl-C held
+    while the worker started is dropped."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if hasattr(signal, "pthread_sigmask"):
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
     _die_with_parent(parent)
+
+
+@contextmanager
+def _signals_held():
+    """A block during which this thread holds SIGINT back (where the platform has
+    pthread_sigmask): the worker processes it starts inherit the mask, so a Ctrl-C while
+    they start (before _worker_init ignores it) cannot end them with a traceback of their
+    own (issue 25: multiprocessing's spawn bootstrap printed a KeyboardInterrupt or the
+    EOF of its stopped parent after the sweep's one line); this process gets a Ctrl-C
+    held back when the block ends."""
+    if not hasattr(signal, "pthread_sigmask"):
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
 # -- pools -----------------------------------------------------------------------------
@@ -237,7 +261,8 @@ class LocalPool:
         return self.workers
 
     def submit(self, fn, *args):
-        return self._executor.submit(fn, *args)
+        with _signals_held():  # a submit may start a worker (spawned on demand)
+            return self._executor.submit(fn, *args)
 
     def death(self, exc):
         """Why the worker died, if ``exc`` says one did (a broken pool), else None."""
@@ -254,7 +279,7 @@ class LocalPool:
         """PoolError unless a worker starts and can run ``runner`` (a spawned process
         imports the runner's module and the main script anew)."""
         try:
-            self._executor.submit(_worker_check, runner, str(runs_dir)).result()
+            self.submit(_worker_check, runner, str(runs_dir)).result()
         except BrokenProcessPool:
             self.restart()
             raise PoolError("the local worker processes die as they start: run the sweep "
@@ -298,7 +323,8 @@ class DaskPool:
         return max(2 * sum(self._client.nthreads().values()), 1)
 
     def submit(self, fn, *args):
-        return self._executor.submit(fn, *args)
+        with _signals_held():  # a submit may start a worker (spawned on demand)
+            return self._executor.submit(fn, *args)
 
     def death(self, exc):
         """Why the worker died, if ``exc`` says one did (the scheduler gave up on the

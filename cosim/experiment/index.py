@@ -21,7 +21,7 @@ from pathlib import Path
 
 SCHEMA_VERSION = "1"
 STATUSES = ("done", "failed")
-#: Summary figures stored as columns (cosim.results.summary keys); the whole summary is
+#: Summary figures stored as columns (cosim.outputs.run_summary.summary keys); the whole summary is
 #: kept as JSON too.
 METRICS = ("peak_az_m_s2", "peak_az_g", "rms_az_m_s2", "rms_az_g", "dominant_frequency_hz",
            "mean_speed_m_per_h", "max_sinkage_m", "mean_slip", "mean_drawbar_pull_n")

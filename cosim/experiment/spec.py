@@ -30,9 +30,7 @@ sorted) and backend, so the same run has the same key whatever spec it comes fro
 """
 import dataclasses
 import difflib
-import hashlib
 import itertools
-import json
 import math
 import re
 from dataclasses import dataclass
@@ -45,7 +43,8 @@ except ModuleNotFoundError:  # Python 3.10: the same parser from PyPI (see pypro
 
 from cosim import cli, master
 from cosim.cli import MAX_SEED, check_speed
-from cosim.results import OUTPUTS
+from cosim.outputs.run_summary import OUTPUTS
+from cosim.runs import RESERVED, Run, canonical, is_number, run_key
 
 CASE_FIELDS = ("surface", "speed", "length", "seed", "step", "soil")
 GROUP_INSTANCES = tuple(master.INSTANCES) + ("wheels",)
@@ -54,10 +53,6 @@ BACKENDS = ("fmi", "direct")
 DEFAULT_MAX_RUNS = 10_000
 TABLES = ("experiment", "fixed", "factors")
 EXPERIMENT_KEYS = ("name", "description", "backend", "max_runs", "outputs")
-#: FMU variables that a Case field sets; the spec must use the field.
-RESERVED = {("terrain", "surface"): "surface", ("terrain", "seed"): "seed",
-            ("terrain", "length"): "length", ("rover", "speed_command"): "speed",
-            **{(w, "soil.set"): "soil" for w in WHEEL_INSTANCES + ("wheels",)}}
 _CASE_DEFAULTS = {f.name: f.default for f in dataclasses.fields(master.Case)
                   if f.name in CASE_FIELDS}
 
@@ -71,24 +66,6 @@ class Factor:
     """A factor: its name and its levels (a tuple or a range)."""
     name: str
     levels: object
-
-
-@dataclass(frozen=True)
-class Run:
-    """One run of an experiment.
-
-    ``parameters`` holds the master.Case fields, with ``settings`` as
-    {instance: {variable: value}}.
-    """
-    parameters: dict
-    backend: str
-    key: str
-
-    @property
-    def folder_name(self):
-        """Readable and unique: ``<surface>-<speed>mh-seed<seed>-<key prefix>``."""
-        p = self.parameters
-        return f"{p['surface']}-{p['speed']:g}mh-seed{p['seed']}-{self.key[:12]}"
 
 
 @dataclass(frozen=True)
@@ -147,15 +124,11 @@ def split_name(name):
                     f"{', '.join(GROUP_INSTANCES)}")
 
 
-def _number(value):
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
-
-
 def check_value(name, value):
     """The value, normalised (speed, length and step as float); SpecError if invalid."""
     kind = split_name(name)
     if kind[0] == "setting":
-        if not _number(value) or not math.isfinite(value):
+        if not is_number(value) or not math.isfinite(value):
             raise SpecError(f"value {value!r} is not a finite number")
         return value
     if name in ("surface", "soil"):
@@ -170,7 +143,7 @@ def check_value(name, value):
             raise SpecError(f"seed {value!r} is out of range: must be an integer in "
                             f"[0, {MAX_SEED}]")
         return value
-    if not _number(value):
+    if not is_number(value):
         raise SpecError(f"value {value!r} is not a number")
     try:
         if name == "speed":
@@ -206,9 +179,9 @@ def _levels(name, raw):
     levels = tuple(_check_level(name, v) for v in raw)
     seen = set()
     for value in levels:
-        if _canonical(value) in seen:
+        if canonical(value) in seen:
             raise SpecError(f"factor {name!r} lists the level {value!r} twice")
-        seen.add(_canonical(value))
+        seen.add(canonical(value))
     return levels
 
 
@@ -342,22 +315,6 @@ def run_parameters(values):
     if parameters["step"] is None:
         parameters["step"] = master.default_step(parameters["surface"])
     return parameters
-
-
-def _canonical(obj):
-    """Numbers as floats (so 200 and 200.0 are the same run), recursively."""
-    if isinstance(obj, dict):
-        return {k: _canonical(v) for k, v in obj.items()}
-    if _number(obj):
-        return float(obj)
-    return obj
-
-
-def run_key(parameters, backend):
-    """SHA-256 hex digest of a run's canonical parameters and backend."""
-    text = json.dumps({"parameters": _canonical(parameters), "backend": backend},
-                      sort_keys=True, separators=(",", ":"))
-    return hashlib.sha256(text.encode()).hexdigest()
 
 
 def check_against_model(spec, parameters, soils):

@@ -16,10 +16,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from cosim.experiment import report
-from cosim.results import OUTPUT_FILES
+from cosim.outputs.run_summary import OUTPUT_FILES
 from cosim.experiment.execute import CaseRunner, DaskPool, LocalPool, dispatch
 from cosim.experiment.index import Index
-from cosim.staging import check_own_folder, remove_stale
+from cosim.outputs.staging import check_own_folder, remove_stale
 
 INDEX_FILE = "index.sqlite"
 RUNS_DIR = "runs"
@@ -77,7 +77,7 @@ def pending_runs(spec, recorded, retry_failed=False):
 
 def incomplete_runs(spec, recorded, runs_dir):
     """Keys of the runs of ``spec`` recorded done whose folder lacks a file the spec's
-    ``outputs`` writes (results.OUTPUT_FILES): a folder removed by hand, or a run of an
+    ``outputs`` writes (run_summary.OUTPUT_FILES): a folder removed by hand, or a run of an
     earlier spec that wrote less (``outputs = "summary"``, then ``"data"``). They are run
     again, not counted done."""
     needed = OUTPUT_FILES[spec.outputs]

@@ -229,7 +229,7 @@ class Traces:
 
 
 class RunStats:
-    """What the summary (cosim.results.summary) and the plots need of a run, gathered
+    """What the summary (cosim.outputs.run_summary.summary) and the plots need of a run, gathered
     from its record chunk by chunk (:meth:`add`).
 
     Parameters

@@ -10,7 +10,7 @@ from typing import NamedTuple
 from lxml import etree
 
 from cosim import master
-from cosim.staging import whole_file
+from cosim.outputs.staging import whole_file
 from cosim.ssp.cases import DEFAULT_SET, case_parameters, nominal_stop_time
 from cosim.ssp.safe_xml import (NS, OSP_ANNOTATION, SSD_NAME, SSP_VERSION, SUPPORTED_TYPES,
                                 qname, validate_xml, xml_bytes)

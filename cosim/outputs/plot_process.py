@@ -1,9 +1,10 @@
 """The process that draws a run's PNGs beside the co-simulation (:class:`PlotProcess`).
 
-This module imports nothing but the standard library, so that ``cosim/run.py`` can start
-the process before its own imports (numpy, fmpy, the master: about 0.5 s), and the
-process has imported matplotlib and made the blank figures by the time the run is done.
-The drawing itself is :func:`cosim.results.write_plots`, in the process.
+This module imports nothing but the standard library (and cosim.outputs, which imports
+nothing else either), so that ``cosim/run.py`` can start the process before its own
+imports (numpy, fmpy, the master: about 0.5 s), and the process has imported matplotlib
+and made the blank figures by the time the run is done.
+The drawing itself is :func:`cosim.outputs.run_plots.write_plots`, in the process.
 """
 import os
 import pickle
@@ -14,10 +15,7 @@ import threading
 import time
 import traceback
 
-#: The PNGs of a run, in the groups that PlotProcess draws in parallel (each group about
-#: 0.6 s on this machine).
-PLOT_GROUPS = (("acceleration.png", "forces.png"), ("spectrum.png", "profile.png"))
-PLOTS = tuple(name for group in PLOT_GROUPS for name in group)
+from cosim.outputs import PLOT_GROUPS
 
 
 class PlotProcess:
@@ -69,14 +67,14 @@ class PlotProcess:
              "if hasattr(os, 'nice'):\n"
              "    os.nice({niceness})\n"
              "sys.path[:0] = {path!r}\n"
-             "from cosim import results\n"
+             "from cosim.outputs import run_plots\n"
              "names = [n for row in itertools.zip_longest(*{groups!r}) for n in row if n]\n"
              "ready = (None if os.name == 'nt' else\n"
              "         lambda: bool(select.select([sys.stdin], [], [], 0)[0]))\n"
-             "blanks = results.blank_figures(names, ready=ready)\n"
+             "blanks = run_plots.blank_figures(names, ready=ready)\n"
              "data = sys.stdin.buffer.read()\n"
              "if data:\n"
-             "    results.draw_groups(pickle.loads(data), {groups!r}, blanks)\n"
+             "    run_plots.draw_groups(pickle.loads(data), {groups!r}, blanks)\n"
              "sys.stdout.flush()\n"
              "sys.stderr.flush()\n"
              "os._exit(0)  # done: without the interpreter's teardown (matplotlib's, 0.1 s)\n")
@@ -99,7 +97,7 @@ class PlotProcess:
         """Start drawing the PNGs of ``result`` into ``folder``. Returns at once: the run
         is written to the processes by threads (a process still importing reads it only
         when done)."""
-        from cosim.results import PlotRecord
+        from cosim.outputs.run_plots import PlotRecord
         data = pickle.dumps((PlotRecord(result), figures, str(folder)))
         self._senders = [threading.Thread(target=_write_input, args=(process.stdin, data),
                                           daemon=True)
