@@ -175,8 +175,9 @@ def timeseries_of(outputs, timeseries=None):
 def streamed_record(folder, case, outputs="all", timeseries=None):
     """The record of a run writing into ``folder`` (cosim.outputs.record.StreamedRecord):
     the time series files of ``outputs`` and ``timeseries`` (timeseries_of) as the run
-    goes, and the figures' statistics."""
-    return StreamedRecord(folder, case, timeseries_of(outputs, timeseries))
+    goes, and the figures' statistics (with the plotted traces where ``outputs`` is
+    "all")."""
+    return StreamedRecord(folder, case, timeseries_of(outputs, timeseries), outputs == "all")
 
 
 def save(result, folder, record=None, outputs="all", plotter=None):

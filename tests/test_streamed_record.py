@@ -198,3 +198,33 @@ def test_failed_run_says_where_its_streamed_record_is(tmp_path):
     proc = run(*soft, "--outputs", "summary", "--out", tmp_path / "s")
     assert proc.returncode == 1 and proc.stderr.count("\n") == 1
     assert sorted(p.name for p in (tmp_path / "s").iterdir()) == ["summary.json"]
+
+
+@pytest.mark.parametrize("plots", [True, False])
+def test_the_statistics_memory_does_not_grow_with_the_run(monkeypatch, plots):
+    """RunStats over 4 times the rows, past its whole spectrum and its every-row traces
+    (shrunk here to 2^13 samples and 2^12 bins): the same peak of allocated memory
+    within 15 % (tracemalloc); without plots, no traces at all."""
+    import tracemalloc
+    monkeypatch.setattr(stats, "SPECTRUM_SEGMENT", 2 ** 13)
+    monkeypatch.setattr(stats, "PLOT_BINS", 2 ** 12)
+    columns = master.record_columns()
+    chunk = np.random.default_rng(8).normal(size=(stats.RECORD_CHUNK, len(columns)))
+    chunk[:, columns.index("rover.query[1].x")] = 5.0      # in the window
+
+    def peak(chunks):
+        tracemalloc.start()
+        gathered = stats.RunStats(columns, 0.0025, 2.0, [0.02] * 3, chunks * len(chunk), 0.02,
+                                  traces=plots)
+        for k in range(chunks):
+            chunk[:, 0] = (np.arange(len(chunk)) + k * len(chunk)) * 0.0025
+            gathered.add(chunk)
+        gathered.finish()
+        used = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+        assert (gathered.traces is None) is not plots
+        assert not gathered.spectra["rover.chassis.az"].whole
+        return used
+
+    short, long = peak(16), peak(64)
+    assert long <= 1.15 * short, (short, long)

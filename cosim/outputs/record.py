@@ -12,20 +12,22 @@ from cosim.outputs import run_summary, time_series
 class StreamedRecord:
     """The record of a run written to ``folder``'s time series files (``timeseries``: a
     key of TIMESERIES, or None for none) as it comes, and gathered into the run's
-    RunStats; a record for cosim.master.simulate (see cosim.master.KeptRecord): the
-    Result gets ``stats`` and no ``data``."""
+    RunStats (with the plotted traces where ``plots``); a record for
+    cosim.master.simulate (see cosim.master.KeptRecord): the Result gets ``stats`` and
+    no ``data``."""
 
     data = None
 
-    def __init__(self, folder, case, timeseries="csv"):
+    def __init__(self, folder, case, timeseries="csv", plots=True):
         self.folder = folder
         self.case = case
+        self.plots = plots
         self.files = time_series.TIMESERIES[timeseries] if timeseries else ()
         self.stats = None
         self._writers = []
 
     def open(self, columns, n_max, start, end):
-        self.stats = run_summary.new_stats(self.case, columns, n_max, start)
+        self.stats = run_summary.new_stats(self.case, columns, n_max, start, self.plots)
         units = time_series.column_units(columns) if self.files else None
         for name in self.files:
             path = self.folder / name

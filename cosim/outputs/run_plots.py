@@ -184,6 +184,9 @@ class PlotRecord:
 
     def __init__(self, result):
         stats = analysis_window(run_stats(result))
+        if stats.traces is None:
+            raise ValueError("the run gathered no plotted traces (its record was streamed "
+                             "for a run without plots)")
         case = result.case
         self.case = SimpleNamespace(surface=case.surface, speed=case.speed, seed=case.seed)
         self.traces = {name: stats.traces.trace(name) for name in TRACES}

@@ -81,9 +81,11 @@ def vane_heights(case):
     return heights
 
 
-def new_stats(case, columns, n_max, profile_start):
-    """The empty RunStats of a run of ``case`` (cosim.outputs.stats)."""
-    return RunStats(columns, case.step, profile_start, vane_heights(case), n_max, PEAK_WINDOW)
+def new_stats(case, columns, n_max, profile_start, traces=True):
+    """The empty RunStats of a run of ``case`` (cosim.outputs.stats); ``traces``: gather
+    the plotted traces (False for a run without plots)."""
+    return RunStats(columns, case.step, profile_start, vane_heights(case), n_max, PEAK_WINDOW,
+                    traces)
 
 
 def run_stats(result):

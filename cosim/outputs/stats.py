@@ -64,8 +64,9 @@ class Spectrum:
     ----------
     dt : float
         Sample interval [s], > 0.
-    segment : int
-        Samples of the longest whole spectrum and of Welch's segments [1], even, >= 4.
+    segment : int, optional
+        Samples of the longest whole spectrum and of Welch's segments [1], even, >= 4
+        (default SPECTRUM_SEGMENT).
 
     References
     ----------
@@ -76,9 +77,9 @@ class Spectrum:
     8 to 10 (normalisations of linear and density spectra).
     """
 
-    def __init__(self, dt, segment=SPECTRUM_SEGMENT):
+    def __init__(self, dt, segment=None):
         self.dt = float(dt)
-        self.segment = int(segment)
+        self.segment = int(SPECTRUM_SEGMENT if segment is None else segment)
         self._buffer = np.empty(self.segment)
         self._held = 0
         self._power = None  # sum of the segments' |rfft|^2
@@ -177,11 +178,13 @@ class WindowMeans:
 
 class Traces:
     """The plotted traces (TRACES) of a run of at most ``n_max`` rows: every row where
-    n_max <= 2 PLOT_BINS, else, per bin of ``bin_rows`` = ceil(n_max / PLOT_BINS) rows,
+    n_max <= 2 ``bins`` (default PLOT_BINS), else, per bin of ``bin_rows`` =
+    ceil(n_max / bins) rows,
     the row of the trace's minimum and that of its maximum, in their order (min/max
     decimation: every extreme of the trace is drawn)."""
 
-    def __init__(self, n_max, bins=PLOT_BINS):
+    def __init__(self, n_max, bins=None):
+        bins = PLOT_BINS if bins is None else bins
         self.bin_rows = 1 if n_max <= 2 * bins else int(math.ceil(n_max / bins))
         self._parts = {name: ([], []) for name in TRACES}
         self._carry = None
@@ -246,9 +249,12 @@ class RunStats:
         Rows the run can have at most (it sets the plotted traces' bins).
     peak_window : float
         Window of the window means' peak [s].
+    traces : bool
+        Gather the plotted traces (``traces``: a Traces, else None: a run without plots).
     """
 
-    def __init__(self, columns, step, profile_start, vane_heights, n_max, peak_window):
+    def __init__(self, columns, step, profile_start, vane_heights, n_max, peak_window,
+                 traces=True):
         self.columns = list(columns)
         self.step = float(step)
         self.profile_start = float(profile_start)
@@ -267,7 +273,7 @@ class RunStats:
         self.radius_range = {i: [math.inf, -math.inf] for i in WHEELS}
         self.max_sinkage = -math.inf
         self.deep_rows = 0
-        self.traces = Traces(n_max)
+        self.traces = Traces(n_max) if traces else None
 
     def add(self, chunk):
         """Add rows of the record (a 2-D array in ``columns`` order)."""
@@ -276,8 +282,9 @@ class RunStats:
         col = {name: chunk[:, j] for j, name in enumerate(self.columns)}
         self.rows += len(chunk)
         self.last_time = float(col["time"][-1])
-        # copies: the master reuses the chunk's memory for the next rows
-        self.traces.add({c: col[c].copy() for c in {c for pair in TRACES.values() for c in pair}})
+        if self.traces is not None:  # copies: the master reuses the chunk's memory
+            self.traces.add({c: col[c].copy()
+                             for c in {c for pair in TRACES.values() for c in pair}})
         front = col["rover.query[1].x"]
         self.front_x_max = max(self.front_x_max, float(front.max()))
         mask = front >= self.profile_start
@@ -309,7 +316,8 @@ class RunStats:
 
     def finish(self):
         """Close the plotted traces' last bin; returns self."""
-        self.traces.finish()
+        if self.traces is not None:
+            self.traces.finish()
         return self
 
     def mean(self, name):
