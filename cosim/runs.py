@@ -56,12 +56,13 @@ def is_number(value):
 
 
 def canonical(obj):
-    """Numbers as floats (so 200 and 200.0 are the same run), recursively."""
-    if isinstance(obj, dict):
-        return {k: canonical(v) for k, v in obj.items()}
-    if is_number(obj):
-        return float(obj)
-    return obj
+    """Numbers as floats (so 200 and 200.0 are the same run), recursively. (A dict's
+    plain values are converted in place of a call each: run_key runs for every run of a
+    sweep, millions in a Monte Carlo plan.)"""
+    if not isinstance(obj, dict):
+        return float(obj) if is_number(obj) else obj
+    return {k: (float(v) if type(v) in (int, float) else canonical(v))
+            for k, v in obj.items()}
 
 
 def run_key(parameters, backend):

@@ -193,3 +193,60 @@ def test_plan_refuses_runs_that_cannot_run(tmp_path, fixed, message):
     assert done.returncode == 2
     assert message in done.stderr and "run rough_mare-" in done.stderr  # names the run
     assert len(done.stderr.strip().splitlines()) == 1
+
+
+def test_a_sweep_into_a_read_only_folder_is_one_line_before_any_run(tmp_path, monkeypatch,
+                                                                    capsys):
+    """Issue 25, defect 8: a read-only output folder (root writes anywhere, so the file
+    system's refusal is what mkdir raises here) is exit 2 with one line."""
+    import errno
+
+    from cosim.experiment.__main__ import main
+
+    mkdir = Path.mkdir
+
+    def refused(self, *args, **kwargs):
+        if not self.is_relative_to(tmp_path / "ro"):
+            return mkdir(self, *args, **kwargs)
+        raise PermissionError(errno.EACCES, "Permission denied", str(self))
+    spec = tmp_path / "tiny.toml"
+    spec.write_text(SPEC.replace('name = "tiny"', 'name = "tiny"\nbackend = "direct"'))
+    (tmp_path / "ro").mkdir()
+    monkeypatch.setattr(Path, "mkdir", refused)
+    assert main(["run", str(spec), "--out", str(tmp_path / "ro")]) == 2
+    err = capsys.readouterr().err
+    assert err.endswith(f"error: output folder '{tmp_path / 'ro'}' is not writable: "
+                        "Permission denied\n") and "Traceback" not in err
+    assert main(["run", str(spec), "--out", str(tmp_path / "ro" / "new")]) == 2
+    assert capsys.readouterr().err.endswith("cannot be created: Permission denied\n")
+    assert list((tmp_path / "ro").iterdir()) == []
+
+
+def test_a_spec_chooses_the_runs_time_series_file(tmp_path):
+    """`timeseries = "parquet"` in [experiment]: each run writes timeseries.parquet (as
+    run.py --timeseries parquet), and a run without it is not counted done."""
+    spec = tmp_path / "pq.toml"
+    spec.write_text(SPEC.replace('name = "tiny"', 'name = "pq"\nbackend = "direct"\n'
+                                 'outputs = "data"\ntimeseries = "parquet"')
+                    .replace('surface = ["flat", "smooth_mare"]', 'surface = ["flat"]')
+                    .replace("last = 2", "last = 1"))
+    out = tmp_path / "out"
+    done = run_cli("run", str(spec), "--out", str(out), "--workers", "1")
+    assert done.returncode == 0, done.stderr
+    (folder,) = (out / "runs").iterdir()
+    assert sorted(p.name for p in folder.iterdir()) == ["summary.json", "timeseries.parquet"]
+    (folder / "timeseries.parquet").unlink()
+    done = run_cli("run", str(spec), "--out", str(out), "--workers", "1")
+    assert done.returncode == 0 and "1 to run" in done.stderr
+    assert (folder / "timeseries.parquet").is_file()
+
+
+@pytest.mark.parametrize("head, message", [
+    ('timeseries = "hdf5"', "timeseries 'hdf5' is unknown: valid are csv, parquet, both"),
+    ('outputs = "summary"\ntimeseries = "csv"', 'which outputs = "summary" does not write'),
+])
+def test_a_bad_time_series_choice_is_a_spec_error(tmp_path, head, message):
+    spec = tmp_path / "bad.toml"
+    spec.write_text(SPEC.replace('name = "tiny"', f'name = "bad"\n{head}'))
+    done = run_cli("plan", str(spec))
+    assert done.returncode == 2 and message in done.stderr and done.stderr.count("\n") == 1

@@ -217,3 +217,28 @@ def test_a_run_folder_names_the_speed_with_all_its_digits():
         ["200", "0.5", "3600.0001", "1e-05", "123.4567891"]
     run = Run({"surface": "flat", "speed": 3600.0001, "seed": 1}, "fmi", "ab" * 32)
     assert run.folder_name == "flat-3600.0001mh-seed1-abababababab"
+
+
+def test_keys_and_case_combinations_without_the_whole_factorial():
+    """Issue 25, defect 8: `plan` of a 3-million-run spec took 80 s and 1.9 GB (a Run for
+    every run, twice). The keys come without Run objects, the same as the runs'; the
+    cases' checks see each combination of the case fields once, not every seed."""
+    from cosim.experiment.sweep import count_pending, pending_runs
+    spec = parse(SMALL)
+    runs = list(spec.runs())
+    assert list(spec.keys()) == [r.key for r in runs]
+    recorded = {runs[0].key: "done", runs[5].key: "failed"}
+    assert count_pending(spec, recorded) == len(pending_runs(spec, recorded)) == 10
+    combos = list(spec.case_combinations())
+    assert len(combos) == len({(r.parameters["surface"], r.parameters["speed"]) for r in runs})
+    assert all(c["seed"] == runs[0].parameters["seed"] for c in combos)
+
+
+def test_a_runs_key_is_what_it_was():
+    """The key names a run's folder and its index row: the same case keeps its key
+    (issue 25 made canonical faster, not different)."""
+    parameters = {"surface": "rough_mare", "speed": 200, "length": 10.0, "seed": 1,
+                  "step": 0.0025, "soil": None, "settings": {"wheels": {"soil.c": 170},
+                                                             "rover": {"flag": True}}}
+    assert run_key(parameters, "fmi") == \
+        "2b6b9ccecc8f6ff1ba4905917922ccdcbdced247cd5675ab2ffc0b1940550f61"

@@ -35,7 +35,7 @@ from cosim.experiment.execute import CaseRunner, ModelChanged, PoolError  # noqa
 from cosim.experiment.index import Index, RunIndexError  # noqa: E402
 from cosim.experiment.spec import SpecError, load  # noqa: E402
 from cosim.experiment.sweep import (  # noqa: E402
-    DEFAULT_OUT, INDEX_FILE, RUNS_DIR, SweepBusy, pending_runs, run_sweep, write_report)
+    DEFAULT_OUT, INDEX_FILE, RUNS_DIR, SweepBusy, count_pending, run_sweep, write_report)
 
 
 class ProgressBar:
@@ -146,8 +146,8 @@ def _command_plan(args):
         shown = (f"{levels[0]}..{levels[-1]}" if isinstance(levels, range)
                  else ", ".join(map(repr, levels)))
         print(f"  factor {factor.name}: {len(levels)} levels: {shown}")
-    todo = pending_runs(spec, recorded)
-    print(f"{spec.n_runs - len(todo)} recorded in {out}, {len(todo)} to run")
+    todo = count_pending(spec, recorded)
+    print(f"{spec.n_runs - todo} recorded in {out}, {todo} to run")
     return 0
 
 

@@ -44,8 +44,8 @@ class PoolError(RuntimeError):
 # -- the run function ------------------------------------------------------------------
 class CaseRunner:
     """Runs one case with ``cosim.master.simulate`` and writes its folder with
-    ``cosim.runs.save`` (timeseries.csv, summary.json with what ran, the PNGs, as
-    ``outputs`` says), as the command line does; a run an FMU stops leaves its time series
+    ``cosim.runs.save`` (the time series, summary.json with what ran, the PNGs, as
+    ``outputs`` and ``timeseries`` say), as the command line does; a run an FMU stops leaves its time series
     and a summary saying so.
 
     Parameters
@@ -55,9 +55,12 @@ class CaseRunner:
     outputs : str
         What each run writes, a key of ``cosim.outputs.run_summary.OUTPUTS`` ("all", "data",
         "summary").
+    timeseries : str
+        Its time series file, a key of ``cosim.outputs.time_series.TIMESERIES`` ("csv",
+        "parquet", "both").
     """
 
-    def __init__(self, backend="fmi", outputs="all"):
+    def __init__(self, backend="fmi", outputs="all", timeseries="csv"):
         if backend not in experiment_spec.BACKENDS:
             raise ValueError(f"backend {backend!r} is unknown: valid backends are "
                              f"{', '.join(experiment_spec.BACKENDS)}")
@@ -66,6 +69,7 @@ class CaseRunner:
                              f"{', '.join(experiment_spec.OUTPUTS)}")
         self.backend = backend
         self.outputs = outputs
+        self.timeseries = timeseries
 
     def version(self):
         """The model version (cosim.build.model_version)."""
@@ -93,20 +97,15 @@ class CaseRunner:
                                if v.causality == "parameter"}
         experiment_spec.check_against_model(spec, parameters, master.soil_codes())
         codes = master.soil_codes()
-        checked = set()
-        for run in spec.runs():
-            p = run.parameters
-            # what the checks depend on (the settings are checked against the model
-            # above): each combination once, not every seed of it
-            key = (p["surface"], p["speed"], p["length"], p["step"], p["soil"])
-            if key in checked:
-                continue
-            checked.add(key)
+        # what the checks depend on (the settings are checked against the model above):
+        # each combination of the case fields once, not every seed of it
+        for p in spec.case_combinations():
             case = master.Case(**p)
             try:
                 case.parameters(codes)
                 master.check_run_size(case)
             except ValueError as exc:
+                run = experiment_spec.Run(p, spec.backend, experiment_spec.run_key(p, spec.backend))
                 raise experiment_spec.SpecError(f"run {run.folder_name}: {exc}") from None
 
     def __call__(self, parameters, folder):
@@ -117,7 +116,7 @@ class CaseRunner:
         backend = master.FmiBackend() if self.backend == "fmi" else master.DirectBackend()
         try:
             result = master.simulate(case, backend, record=runs.streamed_record(
-                Path(folder), case, self.outputs))
+                Path(folder), case, self.outputs, self.timeseries))
         except master.SimulationFailed as exc:
             runs.save_failure(exc.result, Path(folder), runs.run_record(case, self.backend), exc)
             raise

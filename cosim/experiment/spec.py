@@ -8,6 +8,7 @@ are the full factorial of the levels.
     description = "..."
     backend = "fmi"               # "fmi" (the built FMUs, default) or "direct" (in-process)
     outputs = "all"               # per run: "all" (default), "data" (no plots), "summary"
+    timeseries = "csv"            # the time series file: "csv" (default), "parquet", "both"
     max_runs = 1000               # refuse a larger factorial (default 10000)
 
     [fixed]                       # values shared by every run
@@ -44,6 +45,7 @@ except ModuleNotFoundError:  # Python 3.10: the same parser from PyPI (see pypro
 from cosim import cli, master
 from cosim.cli import MAX_SEED, check_speed
 from cosim.outputs.run_summary import OUTPUTS
+from cosim.outputs.time_series import TIMESERIES, check_timeseries
 from cosim.runs import RESERVED, Run, canonical, is_number, run_key
 
 CASE_FIELDS = ("surface", "speed", "length", "seed", "step", "soil")
@@ -52,7 +54,7 @@ WHEEL_INSTANCES = tuple(f"wheel{i}" for i in master.WHEELS)
 BACKENDS = ("fmi", "direct")
 DEFAULT_MAX_RUNS = 10_000
 TABLES = ("experiment", "fixed", "factors")
-EXPERIMENT_KEYS = ("name", "description", "backend", "max_runs", "outputs")
+EXPERIMENT_KEYS = ("name", "description", "backend", "max_runs", "outputs", "timeseries")
 _CASE_DEFAULTS = {f.name: f.default for f in dataclasses.fields(master.Case)
                   if f.name in CASE_FIELDS}
 
@@ -79,6 +81,7 @@ class Spec:
     factors: tuple
     text: str = ""
     outputs: str = "all"
+    timeseries: str = "csv"
 
     @property
     def n_runs(self):
@@ -92,6 +95,27 @@ class Spec:
             values.update(zip(names, levels))
             parameters = run_parameters(values)
             yield Run(parameters, self.backend, run_key(parameters, self.backend))
+
+    def keys(self):
+        """The runs' keys, in the order of :meth:`runs` (a generator: no Run is made)."""
+        names = [f.name for f in self.factors]
+        for levels in itertools.product(*(f.levels for f in self.factors)):
+            values = dict(self.fixed)
+            values.update(zip(names, levels))
+            yield run_key(run_parameters(values), self.backend)
+
+    def case_combinations(self):
+        """The parameters of one run per combination of the levels of the factors that
+        are case fields other than the seed, every other factor at its first level: what
+        the cases' checks depend on (CaseRunner.check), without the whole factorial (a
+        Monte Carlo's seeds)."""
+        varying = [f for f in self.factors if f.name in CASE_FIELDS and f.name != "seed"]
+        base = dict(self.fixed)
+        base.update({f.name: f.levels[0] for f in self.factors})
+        for levels in itertools.product(*(f.levels for f in varying)):
+            values = dict(base)
+            values.update(zip((f.name for f in varying), levels))
+            yield run_parameters(values)
 
     def values_of(self, name):
         """Every value the spec gives ``name`` (fixed or levels); empty if it gives none."""
@@ -240,6 +264,17 @@ def parse(text, name="experiment", max_runs=None):
     if outputs not in OUTPUTS:
         raise SpecError(f"[experiment] outputs {outputs!r} is unknown: valid are "
                         f"{', '.join(OUTPUTS)}")
+    timeseries = head.get("timeseries", "csv")
+    if timeseries not in TIMESERIES:
+        raise SpecError(f"[experiment] timeseries {timeseries!r} is unknown: valid are "
+                        f"{', '.join(TIMESERIES)}")
+    if "timeseries" in head and outputs == "summary":
+        raise SpecError("[experiment] timeseries names the time series file, which outputs "
+                        "= \"summary\" does not write")
+    try:
+        check_timeseries(timeseries)
+    except ValueError as exc:
+        raise SpecError(f"[experiment] {exc}") from None
     limit = head.get("max_runs", DEFAULT_MAX_RUNS) if max_runs is None else max_runs
     if not isinstance(limit, int) or isinstance(limit, bool) or limit < 1:
         raise SpecError(f"max_runs {limit!r} is out of range: must be an integer >= 1")
@@ -264,7 +299,7 @@ def parse(text, name="experiment", max_runs=None):
     _check_overlap(list(fixed) + [f.name for f in factors])
     spec = Spec(name=check_name(head.get("name", name)), description=head.get("description", ""),
                 backend=backend, max_runs=limit, fixed=fixed, factors=tuple(factors),
-                text=text, outputs=outputs)
+                text=text, outputs=outputs, timeseries=timeseries)
     if spec.n_runs > limit:
         sizes = " x ".join(f"{len(f.levels)} {f.name}" for f in spec.factors)
         raise SpecError(f"the spec has {spec.n_runs} runs ({sizes}), more than the maximum "

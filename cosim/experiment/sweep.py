@@ -16,7 +16,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from cosim.experiment import report
-from cosim.outputs.run_summary import OUTPUT_FILES
+from cosim.outputs.run_summary import output_files
+from cosim.outputs.time_series import TIMESERIES
 from cosim.experiment.execute import CaseRunner, DaskPool, LocalPool, dispatch
 from cosim.experiment.index import Index
 from cosim.outputs.staging import check_own_folder, remove_stale
@@ -75,12 +76,18 @@ def pending_runs(spec, recorded, retry_failed=False):
             if run.key not in recorded or (retry_failed and recorded[run.key] == "failed")]
 
 
+def count_pending(spec, recorded):
+    """How many runs of ``spec`` are not recorded in {key: status} (from their keys
+    alone: a plan of millions of runs makes no Run objects)."""
+    return sum(1 for key in spec.keys() if key not in recorded)
+
+
 def incomplete_runs(spec, recorded, runs_dir):
     """Keys of the runs of ``spec`` recorded done whose folder lacks a file the spec's
-    ``outputs`` writes (run_summary.OUTPUT_FILES): a folder removed by hand, or a run of an
+    ``outputs`` and ``timeseries`` write (run_summary.output_files): a folder removed by hand, or a run of an
     earlier spec that wrote less (``outputs = "summary"``, then ``"data"``). They are run
     again, not counted done."""
-    needed = OUTPUT_FILES[spec.outputs]
+    needed = output_files(spec.outputs, TIMESERIES[spec.timeseries])
     return [run.key for run in spec.runs() if recorded.get(run.key) == "done"
             and not all((Path(runs_dir) / run.folder_name / name).is_file() for name in needed)]
 
@@ -96,7 +103,7 @@ def run_sweep(spec, out, runner=None, workers=None, scheduler=None, retry_failed
         Output folder (created).
     runner : callable, optional
         ``runner(parameters, folder) -> summary dict`` with methods ``version()``,
-        ``prepare()`` and ``check(spec)``; default CaseRunner(spec.backend, spec.outputs).
+        ``prepare()`` and ``check(spec)``; default CaseRunner(spec.backend, spec.outputs, spec.timeseries).
     workers : int, optional
         Local worker processes (default: one per CPU).
     scheduler : str, optional
@@ -108,7 +115,7 @@ def run_sweep(spec, out, runner=None, workers=None, scheduler=None, retry_failed
     """
     if scheduler is None:
         LocalPool.check_workers(workers)
-    runner = runner or CaseRunner(spec.backend, spec.outputs)
+    runner = runner or CaseRunner(spec.backend, spec.outputs, spec.timeseries)
     runner.prepare()
     runner.check(spec)
     out = Path(out)
@@ -116,9 +123,9 @@ def run_sweep(spec, out, runner=None, workers=None, scheduler=None, retry_failed
     runs_dir = out / RUNS_DIR
     try:
         runs_dir.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ValueError(f"output folder {str(out)!r} cannot be created: "
-                         f"{exc.strerror or exc}") from None
+    except OSError as exc:  # a read-only folder, or one inside it (issue 25, defect 8)
+        where = "is not writable" if out.is_dir() else "cannot be created"
+        raise ValueError(f"output folder {str(out)!r} {where}: {exc.strerror or exc}") from None
     keys = {run.key for run in spec.runs()}
     with sweep_lock(out), Index(out / INDEX_FILE) as index:
         version = runner.version()

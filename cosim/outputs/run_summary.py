@@ -34,10 +34,18 @@ OUTPUTS = {"all": "timeseries.csv, summary.json and the four PNGs",
            "summary": "summary.json only (for sweeps)"}
 
 
-#: The files each OUTPUTS setting writes into a run folder.
+#: The files each OUTPUTS setting writes into a run folder, with the default time series
+#: file (output_files: another time series format).
 OUTPUT_FILES = {"all": ("summary.json", "timeseries.csv") + PLOTS,
                 "data": ("summary.json", "timeseries.csv"),
                 "summary": ("summary.json",)}
+
+
+def output_files(outputs, timeseries_files=("timeseries.csv",)):
+    """The files a run with ``outputs`` (a key of OUTPUTS) writes into its folder, its
+    time series being ``timeseries_files`` (cosim.outputs.time_series.TIMESERIES)."""
+    return tuple(f for f in OUTPUT_FILES[outputs] if f != "timeseries.csv") + (
+        tuple(timeseries_files) if outputs != "summary" else ())
 
 
 #: The files a run folder holds (cosim/run.py, the runs of a sweep). A folder holding
