@@ -354,3 +354,28 @@ def test_the_model_version_is_the_sources_whatever_interpreter_computes_it(tmp_p
     assert answers[0][0] == build.model_version()
     # the spellings in one folder are one interpreter (the build cache's key)
     assert len({where for (_, where), p in zip(answers, pythons) if p.parent == bin_dir}) == 1
+
+
+#: Simulates the FMU argv[1] twice with fmpy.simulate_fmu, which extracts it into a new
+#: temporary folder each time and deletes that folder after the run, and prints the
+#: messages the FMU logged in the second run.
+TWICE = textwrap.dedent("""
+    import sys
+    import fmpy
+    for run in range(2):
+        messages = []
+        fmpy.simulate_fmu(sys.argv[1], stop_time=0.01, output_interval=0.005,
+                          logger=lambda *args: messages.append(args[-1]))
+    print([m.decode() if isinstance(m, bytes) else m for m in messages])
+""")
+
+
+def test_a_second_load_after_the_host_deleted_the_first_extraction_does_not_warn():
+    """Issue 26: fmpy's simulate_fmu and PyFMI delete an FMU's extraction after the run:
+    its modules, imported once per process, are then of a folder that is gone, and the
+    next load of the same FMU warned that they were "unlike the FMU's own copy". They
+    are known by what they were when their folder was loaded (LOADED_SOURCES)."""
+    out = subprocess.run([sys.executable, "-c", TWICE, str(ensure_fmu("WheelSoil"))],
+                         capture_output=True, text=True, check=True, cwd=build.ROOT)
+    log = out.stdout.strip().splitlines()[-1]
+    assert "before this FMU" not in log, log

@@ -67,6 +67,38 @@ KIND_READ, KIND_WRITE, KIND_FEED = 1, 2, 4
 FAST_SWITCH = "LUNAR_FMU_FAST_ACCESS"
 
 
+#: The Python sources of each FMU resources folder this process has loaded an instance
+#: from: {resolved folder: {path relative to it: SHA-256}}, recorded at the first
+#: instance (remember_sources). A host may delete an extraction once its instance is
+#: freed and extract the FMU again for the next load (fmpy's simulate_fmu, PyFMI): the
+#: modules imported from the first are then known by what they were.
+LOADED_SOURCES = {}
+
+
+def _digest(path):
+    import hashlib
+
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def remember_sources(resources):
+    """Record the Python sources of the resources folder ``resources`` in LOADED_SOURCES
+    (once per folder)."""
+    resources = Path(resources).resolve()
+    if resources not in LOADED_SOURCES:
+        LOADED_SOURCES[resources] = {p.relative_to(resources).as_posix(): _digest(p)
+                                     for p in resources.rglob("*.py")}
+
+
+def _source_was(file):
+    """The SHA-256 that the module file ``file`` had when its resources folder was loaded
+    (remember_sources), or None where it was not in such a folder."""
+    for folder, digests in LOADED_SOURCES.items():
+        if folder in file.parents:
+            return digests.get(file.relative_to(folder).as_posix())
+    return None
+
+
 def foreign_modules(resources, names):
     """The modules of the top-level ``names`` (an FMU's script module and its package) that
     the FMU carries in its ``resources`` folder, but that this process imported from
@@ -76,7 +108,9 @@ def foreign_modules(resources, names):
     An FMU imports its modules by name, so a process that imported a module of that name
     before (a source tree, another build of the FMU) has the FMU run that module. One of
     the same source is harmless, and one the FMU does not carry is not one it imports;
-    this finds the others.
+    this finds the others. A module whose file is gone is compared by the source it had
+    when its folder was loaded (LOADED_SOURCES: an earlier extraction of the same FMU
+    that the host has deleted, issue 26); gone from elsewhere, it is another source.
     """
     resources = Path(resources).resolve()
     found = []
@@ -95,8 +129,8 @@ def foreign_modules(resources, names):
             continue
         try:
             same = own.read_bytes() == file.read_bytes()
-        except OSError:  # its file is gone: not the FMU's source
-            same = False
+        except OSError:  # its file is gone: the source it had, where it is known
+            same = _source_was(file) == _digest(own)
         if not same:
             found.append(relative.as_posix())
     return sorted(found)
@@ -626,6 +660,7 @@ class LunarSlave(Fmi2Slave):
         self._initializing = True
         self._stale = True
         if self.in_fmi:
+            remember_sources(self.resources)
             foreign = foreign_modules(self.resources,
                                       {type(self).__module__, __name__.partition(".")[0]})
             if foreign:
