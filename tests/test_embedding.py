@@ -240,3 +240,45 @@ def test_win64_binary_is_the_status_shim_with_every_fmi_function(tmp_path):
     assert len(theirs) == 34 and ours == theirs
     assert our_imports <= {"kernel32.dll", "msvcrt.dll"}, our_imports
     assert "python3.dll" in their_imports
+
+
+#: A host's own step sequence (issue 26): 5 ms steps, one of 1e-6 s, one of 1.24e-10 s
+#: (the last step of a host that sums its time, 0.005 x 43200 = 215.99999999987605), one
+#: of 1 ms, the time the running sum of the steps.
+ODD_STEPS = [0.005] * 60 + [1e-6] + [0.005] * 20 + [1.24e-10] + [1e-3] + [0.005] * 20
+
+
+@pytest.mark.parametrize("model", sorted(fmu_scripts()))
+def test_a_c_host_with_its_own_step_sequence_gets_ok_and_fmpys_numbers(bare_host, unzipped,
+                                                                       model, tmp_path):
+    """Every step of the sequence, 1e-6 s and 1.24e-10 s included, returns fmi2OK in the
+    C host (no warning, no discard), with the numbers fmpy's FMU2Slave gets for the same
+    calls in this process."""
+    from fmpy.fmi2 import FMU2Slave
+    folder, md, refs = unzipped[model]
+    steps = tmp_path / "steps.txt"
+    steps.write_text("".join(f"{h!r}\n" for h in ODD_STEPS))
+    stop = sum(ODD_STEPS)
+    cmd = [str(bare_host), str(folder), model, md.guid, repr(stop), f"@{steps}"] + \
+        [str(r) for r in refs]
+    proc = subprocess.run(cmd, env=BARE, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert not [line for line in proc.stderr.splitlines()
+                if line.startswith(("[warning]", "[discard]", "[error]"))], proc.stderr[-3000:]
+    rows = read_rows(proc.stdout)
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=str(folder), instanceName="bare",
+                    modelIdentifier=md.coSimulation.modelIdentifier)
+    fmu.instantiate()
+    try:
+        fmu.setupExperiment(startTime=0.0, stopTime=stop)
+        fmu.enterInitializationMode()
+        fmu.exitInitializationMode()
+        t, expected = 0.0, [[0.0] + fmu.getReal(refs)]
+        for h in ODD_STEPS:
+            fmu.doStep(t, h)
+            t += h
+            expected.append([t] + fmu.getReal(refs))
+        fmu.terminate()
+    finally:
+        fmu.freeInstance()
+    np.testing.assert_array_equal(rows, np.array(expected))

@@ -7,8 +7,10 @@
  *
  * FMU_DIR is an unzipped FMU. It dlopens binaries/linux64/MODEL_ID.so, instantiates
  * with logging on, runs setupExperiment/enter/exit initialization, steps from 0 to STOP
- * through the points k STEP (as fmpy's simulate_fmu does), reads the Real value references VR after initialization and after every
- * step, then terminates and frees the instance and returns from main (exit handlers,
+ * through the points k STEP (as fmpy's simulate_fmu does), or, where STEP is @FILE,
+ * through the step sizes that FILE lists (one per line, in order; the time a running
+ * sum t += h, as hosts such as OMSimulator add it up), reads the Real value references
+ * VR after initialization and after every step, then terminates and frees the instance and returns from main (exit handlers,
  * static destructors and all). Output: a CSV on stdout ("time,<vr>,..."), the FMU's
  * log on stderr ("[status] instance: message"). Exit status 0 on success, 1 when a
  * call fails (its status is printed), 2 for bad arguments.
@@ -65,7 +67,17 @@ int main(int argc, char** argv) {
     const char* dir = argv[1];
     const char* model = argv[2];
     const char* guid = argv[3];
-    double stop = atof(argv[4]), step = atof(argv[5]);
+    double stop = atof(argv[4]), step = 0.0;
+    FILE* steps = NULL; /* the step sizes, where STEP is @FILE */
+    if (argv[5][0] == '@') {
+        steps = fopen(argv[5] + 1, "r");
+        if (!steps) {
+            fprintf(stderr, "bare_host: cannot read the step sizes in %s\n", argv[5] + 1);
+            return 2;
+        }
+    } else {
+        step = atof(argv[5]);
+    }
     size_t n = (size_t)(argc - 6);
     fmi2ValueReference* vr = calloc(n, sizeof(*vr));
     fmi2Real* values = calloc(n, sizeof(*values));
@@ -104,13 +116,18 @@ int main(int argc, char** argv) {
     printf("\n");
     double t = 0.0;
     if (!bad) row(t, values, n);
-    for (long k = 0; !bad && t + 0.5 * step < stop; k++) {
-        double next = (double)(k + 1) * step; /* communication points as fmpy makes them */
-        bad = failed("fmi2DoStep", doStep(c, t, next - t, fmi2True));
+    double h;
+    for (long k = 0; !bad && (steps ? fscanf(steps, "%lf", &h) == 1 : t + 0.5 * step < stop);
+         k++) {
+        /* communication points as fmpy makes them, or the listed steps as they are, the
+           time their running sum */
+        double next = steps ? t + h : (double)(k + 1) * step;
+        bad = failed("fmi2DoStep", doStep(c, t, steps ? h : next - t, fmi2True));
         t = next;
         if (!bad) bad = failed("fmi2GetReal", getReal(c, vr, n, values));
         if (!bad) row(t, values, n);
     }
+    if (steps) fclose(steps);
     if (!bad) bad = failed("fmi2Terminate", terminate(c));
     freeInstance(c);
     free(vr);
