@@ -403,7 +403,7 @@ def _unit_definitions(units):
 def complete_model_description(xml_bytes, meta, guid):
     """Add units, bounds and the ModelStructure's dependencies to pythonfmu's
     modelDescription.xml, say needsExecutionTool="false" (the model runs in the FMU's
-    process), and make it the same for the same sources: the GUID ``guid``
+    process) and providesDirectionalDerivative="true", and make it the same for the same sources: the GUID ``guid``
     (pythonfmu draws a time-based one) and no generationDateAndTime (optional in FMI
     2.0; it was the build's clock).
 
@@ -418,7 +418,12 @@ def complete_model_description(xml_bytes, meta, guid):
     # the model runs inside the FMU's own process (its Python sources, by the embedded
     # interpreter the shim loads): no execution tool holds it (pythonfmu says true,
     # which PyFMI refuses)
-    root.find("CoSimulation").set("needsExecutionTool", "false")
+    cs = root.find("CoSimulation")
+    cs.set("needsExecutionTool", "false")
+    # fmi2GetDirectionalDerivative: the status shim calls the model's own
+    # (fmi_support.LunarSlave.directional_derivative; tests/test_directional.py holds it
+    # against differences through fmpy)
+    cs.set("providesDirectionalDerivative", "true")
     units = set()
     outputs = []
     index_of = {}

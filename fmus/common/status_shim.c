@@ -223,9 +223,15 @@ static void freeFast(Fast* f) {
     free(f);
 }
 
+/* The model's directional derivatives (see fmi2GetDirectionalDerivative): dvUnknown
+ * from the seed dvKnown; returns an fmi2Status. */
+typedef int (*Directional)(const unsigned* unknowns, size_t nUnknown, const unsigned* knowns,
+                           size_t nKnown, const double* seed, double* result);
+
 typedef struct {
     fmi2Component core;
     Fast* fast;
+    Directional directional; /* the model's, registered by lunarDirectional; NULL: none */
     fmi2CallbackFunctions host;
     fmi2CallbackFunctions mine;
     char* name;
@@ -535,6 +541,7 @@ fmi2Status fmi2Terminate(fmi2Component c) FORWARD(c, core.terminate(s->core))
 fmi2Status fmi2Reset(fmi2Component c) {
     BEGIN(c)
     if (s->fast) s->fast->flags[FAST_ENABLED] = 0;
+    s->directional = NULL; /* the model registers it again at fmi2ExitInitializationMode */
     return CORE(core.reset(s->core));
 }
 
@@ -623,15 +630,32 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serialized[],
                                    fmi2FMUstate* state)
     FORWARD(c, core.deSerializeFMUstate(s->core, serialized, size, state))
 
+/*
+ * fmi2GetDirectionalDerivative: pythonfmu 0.7.0 has none, so the Python model registers
+ * a function of its own (lunarDirectional, a ctypes callback, which takes the GIL itself)
+ * during fmi2ExitInitializationMode, and this shim calls it with the call's arguments.
+ * The model logs its messages through lunarFastLog while it runs, as in any forwarded
+ * call; the status is the worst of the function's and those logged. Before the model has
+ * registered it (initialization mode), or after fmi2Reset until it registers again, the
+ * call is an fmi2Error that says so.
+ */
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[],
                                         size_t nUnknown, const fmi2ValueReference vKnown_ref[],
                                         size_t nKnown, const fmi2Real dvKnown[],
                                         fmi2Real dvUnknown[]) {
-    (void)vUnknown_ref; (void)nUnknown; (void)vKnown_ref; (void)nKnown; (void)dvKnown;
-    (void)dvUnknown;
     BEGIN(c)
-    hostLog(s, fmi2Error, "logStatusError", "fmi2GetDirectionalDerivative is not supported");
-    return fmi2Error;
+    if (!s->directional) {
+        hostLog(s, fmi2Error, "logStatusError",
+                "fmi2GetDirectionalDerivative is available after fmi2ExitInitializationMode");
+        return fmi2Error;
+    }
+    if ((nUnknown && (!vUnknown_ref || !dvUnknown)) || (nKnown && (!vKnown_ref || !dvKnown))) {
+        hostLog(s, fmi2Error, "logStatusError",
+                "fmi2GetDirectionalDerivative: a value reference or value array is NULL");
+        return fmi2Error;
+    }
+    return CORE((fmi2Status)s->directional(vUnknown_ref, nUnknown, vKnown_ref, nKnown, dvKnown,
+                                           dvUnknown));
 }
 
 fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
@@ -856,6 +880,19 @@ SHIM_EXPORT int lunarFastNative(void* step, void* context, size_t nIn, const uns
  * them, and into the call's status. Returns 0 when no call of this library's runs on this
  * thread (the model then leaves the message in pythonfmu's queue).
  */
+/*
+ * Called by the Python model (through ctypes) from inside a call this shim forwards for
+ * its instance: registers its directional derivatives (see fmi2GetDirectionalDerivative),
+ * replacing one registered before. Returns 0 when no call of this library's runs on this
+ * thread.
+ */
+SHIM_EXPORT int lunarDirectional(Directional function) {
+    Shim* s = calling;
+    if (!s) return 0;
+    s->directional = function;
+    return 1;
+}
+
 SHIM_EXPORT int lunarFastLog(int status, const char* category, const char* message) {
     Shim* s = calling;
     if (!s || !message) return 0;

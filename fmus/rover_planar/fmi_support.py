@@ -32,6 +32,7 @@ every other step to :meth:`do_step`, which does it or reports why it cannot. The
 the shim computed are read back before Python next uses them (:meth:`_pull`).
 """
 import ctypes
+import hashlib
 import math
 import os
 import struct
@@ -65,6 +66,11 @@ KIND_READ, KIND_WRITE, KIND_FEED = 1, 2, 4
 #: The environment variable that turns the fast Real access off when it is "0" (every
 #: fmi2GetReal and fmi2SetReal then goes through pythonfmu into Python, as without it).
 FAST_SWITCH = "LUNAR_FMU_FAST_ACCESS"
+#: The shim's Directional function type (status_shim.c, fmi2GetDirectionalDerivative):
+#: (unknowns, nUnknown, knowns, nKnown, seed, result) -> fmi2Status.
+DIRECTIONAL = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.POINTER(ctypes.c_uint), ctypes.c_size_t,
+                               ctypes.POINTER(ctypes.c_uint), ctypes.c_size_t,
+                               ctypes.POINTER(ctypes.c_double), ctypes.POINTER(ctypes.c_double))
 
 
 #: The Python sources of each FMU resources folder this process has loaded an instance
@@ -76,8 +82,6 @@ LOADED_SOURCES = {}
 
 
 def _digest(path):
-    import hashlib
-
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
@@ -295,6 +299,7 @@ class LunarSlave(Fmi2Slave):
         self._shim_log = None  # the shim's lunarFastLog, once attached
         self._shim_native = None  # the shim's lunarFastNative, once attached
         self._native = None  # the NativeStep registered with the shim
+        self._directional = None  # the DIRECTIONAL callback registered with the shim
         self._built_from = None  # the parameter values the model was built from
         self._bounded_inputs = None  # (input, min, max) of the bounded ones, at the first check
         self._input_values = None  # values -> tuple of the inputs' values, at the first check
@@ -707,8 +712,147 @@ class LunarSlave(Fmi2Slave):
         self._stale = False
         self._guard(self._initialize)
         self._attach()
+        self._offer_directional()
         self._push(self._all_reals)
         self._enable()
+
+    # -- directional derivatives (fmi2GetDirectionalDerivative) ---------------
+    #: Relative step of the central differences of directional_derivative: each input
+    #: moves by about DIFFERENCE_STEP (1 + |its value|) in its unit.
+    DIFFERENCE_STEP = 1e-6
+
+    def partials(self):
+        """{(output, input): d output / d input} of the partial derivatives the model
+        computes itself at the current communication point (in the variables' units);
+        the default: none. directional_derivative uses them in place of differences."""
+        return {}
+
+    def directional_derivative(self, unknowns, knowns, seed):
+        """The outputs' increments for the inputs' increments ``seed``: dv_unknown =
+        J dv_known, J = d(outputs ``unknowns``) / d(inputs ``knowns``) at the current
+        communication point (FMI 2.0, fmi2GetDirectionalDerivative, section 2.1.9).
+
+        J is the outputs' direct dependence on the inputs, the feedthrough of
+        :meth:`feedthrough` (the model description's dependencies): an output that
+        depends on no input (a state, the value of the last step; every output of a
+        model without feedthrough) has none, 0. Its entries are the model's own where
+        :meth:`partials` gives them for every unknown; the rest is a central difference
+        of the feedthrough along the seed's other components, (y(u + e d) - y(u - e d))
+        / (2 e), with e so that no input moves by more than DIFFERENCE_STEP (1 + |u_j|)
+        (an error of order e^2). The model is left as it was: its inputs, outputs and
+        state bit for bit.
+
+        Parameters
+        ----------
+        unknowns : list of str
+            Outputs.
+        knowns : list of str
+            Inputs.
+        seed : list of float
+            Increments of the knowns [their units].
+
+        Returns
+        -------
+        list of float
+            Increments of the unknowns [their units].
+
+        References
+        ----------
+        Modelica Association, Functional Mock-up Interface 2.0.4, section 2.1.9
+        (partial derivatives); Nocedal and Wright, Numerical Optimization, 2nd ed.,
+        section 8.1 (central differences).
+        """
+        wrong = [n for n in unknowns if n not in self._outputs]
+        if wrong:
+            raise ValueError(f"unknowns {wrong} are not outputs: the directional derivatives "
+                             "are those of outputs")
+        wrong = [n for n in knowns if n not in self._inputs]
+        if wrong:
+            raise ValueError(f"knowns {wrong} are not inputs: the directional derivatives "
+                             "are with respect to inputs")
+        bad = [v for v in seed if not math.isfinite(v)]
+        if bad:
+            raise ValueError(f"seed values {bad} are not finite numbers")
+        if self._failure is not None:
+            raise ValueError(f"instance is in the error state since an earlier call: "
+                             f"{self._failure}")
+        if not self._initialized:
+            raise ValueError("the directional derivatives are available after "
+                             "exitInitializationMode")
+        self._pull()
+        if self._stale:
+            self._refresh_outputs()
+        if not self._feedthrough:
+            return [0.0] * len(unknowns)
+        own = self.partials()
+        result = [0.0] * len(unknowns)
+        rest = list(seed)
+        for j, known in enumerate(knowns):
+            if all((u, known) in own for u in unknowns):
+                for i, unknown in enumerate(unknowns):
+                    result[i] += own[(unknown, known)] * seed[j]
+                rest[j] = 0.0
+        if any(rest):
+            for i, value in enumerate(self._difference(unknowns, knowns, rest)):
+                result[i] += value
+        return result
+
+    def _difference(self, unknowns, knowns, direction):
+        """Central difference of the outputs ``unknowns`` along ``direction`` of the
+        inputs ``knowns`` (directional_derivative); the model restored after it."""
+        values = self._values
+        saved = dict(values)
+        base = [values[k] for k in knowns]
+        e = min(self.DIFFERENCE_STEP * (1.0 + abs(u)) / abs(d)
+                for u, d in zip(base, direction) if d != 0.0)
+        ends = []
+        try:
+            for sign in (1.0, -1.0):
+                for k, u, d in zip(knowns, base, direction):
+                    values[k] = u + sign * e * d
+                self.feedthrough()
+                ends.append([values[u] for u in unknowns])
+        finally:  # the model at its inputs again, then every value as it was
+            values.update(saved)
+            self.feedthrough()
+            values.update(saved)
+        return [(p - m) / (2.0 * e) for p, m in zip(*ends)]
+
+    def _offer_directional(self):
+        """Register directional_derivative with the shim (fmi2GetDirectionalDerivative),
+        once per model; without a shim that offers it, the call stays an error."""
+        if not self.in_fmi or self._directional is not None:
+            return
+        try:
+            register = ctypes.CDLL(str(self._shim_path())).lunarDirectional
+        except (OSError, AttributeError):
+            return
+        register.argtypes, register.restype = (DIRECTIONAL,), ctypes.c_int
+        callback = DIRECTIONAL(self._directional_call)
+        if register(callback):
+            self._directional = callback  # kept alive while the shim may call it
+
+    def _directional_call(self, unknowns, n_unknown, knowns, n_known, seed, result):
+        """The shim's Directional: directional_derivative of the value references."""
+        names = self._names_by_ref
+        try:
+            refs = [unknowns[i] for i in range(n_unknown)] + [knowns[j] for j in range(n_known)]
+            outside = [r for r in refs if r >= len(names)]
+            if outside:
+                raise ValueError(f"value references {outside} are not variables of the model")
+            values = self.directional_derivative([names[r] for r in refs[:n_unknown]],
+                                                 [names[r] for r in refs[n_unknown:]],
+                                                 [seed[j] for j in range(n_known)])
+        except (ValueError, ArithmeticError) as exc:
+            self.log(f"fmi2GetDirectionalDerivative: {exc}", Fmi2Status.error)
+            return int(Fmi2Status.error)
+        except Exception as exc:  # a bug: an error with the traceback, never a crash
+            self.log(f"fmi2GetDirectionalDerivative: internal error {type(exc).__name__}: "
+                     f"{exc}\n{traceback.format_exc()}", Fmi2Status.error)
+            return int(Fmi2Status.error)
+        for i, value in enumerate(values):
+            result[i] = value
+        return int(Fmi2Status.ok)
 
     def do_step(self, current_time, step_size):
         self._pull()

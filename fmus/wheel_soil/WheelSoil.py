@@ -152,6 +152,14 @@ OUTPUTS = (
      "change of wheel.z that presses the soil to the depth it remembers (<= 0; 0: the "
      "wheel presses plastically; the rover's yield_dz)"),
 )
+#: The partial derivatives among the outputs: {output: {wheel state: (sign, output that
+#: is sign x d output / d wheel.<state>)}} (stiffness is -dFz/dz, damping -dFz/dvz).
+JACOBIAN = {"force.x": {"z": (1.0, "dFx_dz"), "vx": (1.0, "dFx_dvx"), "vz": (1.0, "dFx_dvz"),
+                        "omega": (1.0, "dFx_domega")},
+            "force.z": {"z": (-1.0, "stiffness"), "vx": (1.0, "dFz_dvx"),
+                        "vz": (-1.0, "damping"), "omega": (1.0, "dFz_domega")},
+            "torque": {"z": (1.0, "dMy_dz"), "vx": (1.0, "dMy_dvx"), "vz": (1.0, "dMy_dvz"),
+                       "omega": (1.0, "dMy_domega")}}
 #: The trace of the wheels ahead read where the wheel rolls (after the step).
 RUT = (("rut.sinkage", "m", "largest depth below the virgin surface the wheels ahead "
                             "pressed the soil to where this wheel rolls (0: virgin soil)"),
@@ -368,6 +376,16 @@ class WheelSoil(LunarSlave):
         self._trace_lost = state["trace_lost"]
         if self.trace is not None:
             self.trace.restore(base64.b64decode(state["trace"]))
+
+    def partials(self):
+        """The force's Jacobian the model outputs (stiffness, damping, dFx_dz, ...): the
+        partial derivatives of force.x, force.z and torque with respect to wheel.z,
+        wheel.vx, wheel.vz and wheel.omega at the communication point, for
+        fmi2GetDirectionalDerivative (the others are differences of the feedthrough:
+        LunarSlave.directional_derivative)."""
+        v = self._values
+        return {(output, f"wheel.{key}"): sign * v[name]
+                for output, row in JACOBIAN.items() for key, (sign, name) in row.items()}
 
     def feedthrough(self):
         try:
