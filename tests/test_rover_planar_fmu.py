@@ -5,6 +5,7 @@ import json
 import math
 import zipfile
 
+import numpy as np
 import pytest
 from fmpy.validation import validate_fmu
 from lxml import etree
@@ -244,3 +245,52 @@ def test_a_huge_communication_step_is_refused_at_once():
         assert "communication step size 1e+06 s is out of range: at most 1 s" in str(err.value)
     finally:
         inst.close()
+
+
+#: Three mount points (issue 27): above the front, behind and below, the fourth at the
+#: centroid.
+MOUNT_POINTS = {"mount[1].x": 0.45, "mount[1].z": 0.3, "mount[2].x": -0.4,
+                "mount[2].z": -0.1, "mount[3].x": 0.0, "mount[3].z": 0.5}
+MOUNT_OUTPUTS = tuple(f"mount[{j}].{axis}" for j in range(1, 5) for axis in ("ax", "az"))
+
+
+def test_mount_points_of_the_fmu_are_the_in_process_models(fmu):
+    """The FMU's compiled step (rover_step in C) gives the mount accelerations of the
+    in-process model's Python step, bit for bit; the mount at the centroid is
+    chassis.az; the others differ by the pitch terms."""
+    ground = StandInGround(traction=50.0)
+    run = {**RUN, "record": RUN["record"] + MOUNT_OUTPUTS}
+    direct = drive(make_rover(**MOUNT_POINTS), ground, **run)
+    model = FmuModel(fmu, "mounts", **STAND_IN_START, **MOUNT_POINTS)
+    try:
+        through_fmi = drive(model, ground, **run)
+    finally:
+        model.inst.close()
+    assert through_fmi == direct
+    assert direct["mount[4].az"] == direct["chassis.az"]
+    front = np.array(direct["mount[1].az"]) - np.array(direct["chassis.az"])
+    assert np.abs(front).max() > 1e-3 * np.abs(direct["chassis.az"]).max()
+
+
+def test_a_mount_point_moves_with_the_chassis_rigidly():
+    """Step means of a point's acceleration against the chassis' motion: a point ahead of
+    the centre of mass by x rises with the pitch, a_z = a_Cz + x alpha (alpha = the
+    change of the pitch rate over the step / h) less the centripetal x omega^2 and the
+    pitch's tilt of the arm, which are small here: within 2 % of the pitch term's range."""
+    from rover_planar.mounts import mount_accelerations
+    rover = make_rover(**{"mount[1].x": 1.0, "mount[1].z": 0.0})
+    ground = StandInGround(traction=50.0)
+    h = 0.01
+    states, rows = [], []
+    for k in range(100):
+        before = rover.rover._state[:6]
+        drive(rover, ground, t_end=(k + 1) * h, t_start=k * h, h=h,
+              heights=lambda t: (0.02 * math.sin(6.0 * t), 0.0, 0.0))
+        after = rover.rover._state[:6]
+        states.append((before, after))
+        rows.append((rover["mount[1].az"], rover["chassis.az"], (after[5] - before[5]) / h))
+    mount_az, centre_az, alpha = map(np.array, zip(*rows))
+    assert np.abs(mount_az - centre_az - alpha).max() <= 0.02 * np.ptp(alpha)
+    before, after = states[-1]
+    assert [rover["mount[1].ax"], rover["mount[1].az"]] == \
+        mount_accelerations(before, after, h, [(1.0, 0.0)])

@@ -10,6 +10,7 @@ from pythonfmu import Fmi2Slave  # noqa: F401  (pythonfmu looks for it)
 
 from rover_planar.fmi_support import DiscardStep, LunarSlave, NativeStep
 from rover_planar.linkage import Linkage
+from rover_planar.mounts import MOUNTS
 from rover_planar.multibody import (TINY_STEP, BlowUp, Drive, MassModel, PlanarRover,
                                    SpeedControl)
 
@@ -147,6 +148,19 @@ class RoverPlanar(LunarSlave):
                                 "acceleration of the last step (signed)")
         self.output("rocker.angle", unit="rad", description="rocker angle relative to the chassis")
         self.output("bogie.angle", unit="rad", description="bogie angle relative to the rocker")
+        for j in range(1, MOUNTS + 1):
+            self.parameter(f"mount[{j}].x", 0.0, unit="m", min=-10.0, max=10.0,
+                           description=f"mount point {j}: x in the chassis frame from the "
+                                       "chassis centre of mass, forward (default 0: the "
+                                       "centroid)")
+            self.parameter(f"mount[{j}].z", 0.0, unit="m", min=-10.0, max=10.0,
+                           description=f"mount point {j}: z in the chassis frame, up")
+        for j in range(1, MOUNTS + 1):
+            for axis, text in (("ax", "forward"), ("az", "vertical")):
+                self.output(f"mount[{j}].{axis}", unit="m/s2",
+                            description=f"mount point {j}: world {text} acceleration, mean "
+                                        "over the last step (rigid chassis: translation and "
+                                        "pitch terms; rover_planar.mounts)")
         # one C-level getter per wheel for its load inputs (read every step)
         self._load_getters = [itemgetter(*(f"wheel[{i}].{key}" for key, *_ in LOAD_INPUTS))
                               for i in WHEEL_IDS]
@@ -157,6 +171,8 @@ class RoverPlanar(LunarSlave):
                                         + (f"motor[{i}].torque",))]
         self._published += ["chassis.x", "chassis.z", "chassis.vx", "chassis.pitch",
                             "chassis.az", "chassis.az_peak", "rocker.angle", "bogie.angle"]
+        self._published += [f"mount[{j}].{axis}" for j in range(1, MOUNTS + 1)
+                            for axis in ("ax", "az")]
         self.rover = None
         self._blow_up = None
 
@@ -174,12 +190,14 @@ class RoverPlanar(LunarSlave):
                                  dt_max=self["step.internal"],
                                  iterations=self["solver.iterations"],
                                  x_rear=self["initial.x"], z_axle=self["initial.z"],
-                                 speed_control=speed_control)
+                                 speed_control=speed_control,
+                                 mounts=[(self[f"mount[{j}].x"], self[f"mount[{j}].z"])
+                                         for j in range(1, MOUNTS + 1)])
         self._blow_up = None
 
     def setup(self):
         self.build()
-        self._publish(0.0, 0.0, (0.0, 0.0, 0.0))
+        self._publish(0.0, 0.0, (0.0, 0.0, 0.0), [0.0] * (2 * MOUNTS))
 
     def native_step(self):
         """The compiled step (PlanarRover.compiled_step): the outputs of _publish, in its
@@ -233,12 +251,13 @@ class RoverPlanar(LunarSlave):
             self._blow_up = f"t = {t + h:.6g} s ({exc})"
             raise DiscardStep(f"blow-up in the step of {h:.6g} s from t = {t:.10g} s: {exc}; "
                               "outputs keep the values of the last valid step") from None
-        self._publish(summary.az_mean, summary.az_peak, summary.torque_mean)
+        self._publish(summary.az_mean, summary.az_peak, summary.torque_mean, summary.mounts)
 
-    def _publish(self, az, az_peak, torques):
+    def _publish(self, az, az_peak, torques, mounts):
         rover = self.rover
         front, middle, rear = map(rover.wheel_state, range(len(WHEEL_IDS)))
         x, z, vx, _, pitch = rover.chassis_state()
         self._values.update(zip(self._published, (
             front[0], *front, torques[0], middle[0], *middle, torques[1],
-            rear[0], *rear, torques[2], x, z, vx, pitch, az, az_peak, *rover.link_angles())))
+            rear[0], *rear, torques[2], x, z, vx, pitch, az, az_peak, *rover.link_angles(),
+            *mounts)))

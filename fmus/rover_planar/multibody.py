@@ -60,6 +60,7 @@ from rover_planar import rover_native
 from rover_planar.fmi_support import load_compiled
 from rover_planar.drive import VehicleSpeedPI, WheelSpeedPI
 from rover_planar.linkage import box_pitch_inertia, two_bar_link
+from rover_planar.mounts import MOUNTS, mount_accelerations
 from rover_planar.wheel_load import linearized_wheel_load
 
 #: Standard gravity [m/s2], the unit of the acceleration bound.
@@ -246,10 +247,13 @@ class StepSummary:
         Internal-step chassis vertical acceleration of largest magnitude, signed [m/s2].
     torque_mean : list of float
         Mean drive torque of each wheel over the step [N.m], positive forward rolling.
+    mounts : list of float
+        ax, az of each mount point in turn, step means [m/s2] (mounts.mount_accelerations).
     """
     az_mean: float
     az_peak: float
     torque_mean: list
+    mounts: list
 
 
 class PlanarRover:
@@ -276,6 +280,10 @@ class PlanarRover:
     speed_control : SpeedControl or None
         Outer loop on the chassis forward speed (cascade, drive.VehicleSpeedPI); None:
         every wheel's spin reference is speed_command / wheel radius.
+    mounts : sequence of (float, float)
+        MOUNTS points fixed to the chassis, (x, z) in its frame [m] from its centre of
+        mass, whose accelerations each step gives (StepSummary.mounts); default: all at
+        the centre of mass.
     native : bool or None
         Run the internal steps by the compiled loop (:mod:`rover_planar.rover_native`):
         True requires it (ValueError where it cannot be loaded), False runs them in
@@ -284,7 +292,7 @@ class PlanarRover:
     """
 
     def __init__(self, linkage, masses, drive, gravity, differential_ratio, dt_max,
-                 iterations, x_rear, z_axle, speed_control=None, native=None):
+                 iterations, x_rear, z_axle, speed_control=None, mounts=None, native=None):
         if not (math.isfinite(gravity) and gravity > 0.0):
             raise ValueError(f"gravity {gravity} m/s2 is out of range: must be > 0")
         if not 0.5 <= differential_ratio <= 1.0:
@@ -294,6 +302,9 @@ class PlanarRover:
             raise ValueError(f"internal step {dt_max} s is out of range: must be > 0")
         if iterations < 1:
             raise ValueError(f"solver iterations {iterations} is out of range: must be >= 1")
+        self.mounts = tuple(mounts) if mounts is not None else ((0.0, 0.0),) * MOUNTS
+        if len(self.mounts) != MOUNTS:
+            raise ValueError(f"{len(self.mounts)} mount points: the rover has {MOUNTS}")
         self.linkage = linkage
         self.masses = masses
         self.dt_max = dt_max
@@ -419,9 +430,11 @@ class PlanarRover:
         else:
             out = self._native_substeps(loads, omega_ref, dt, n)
         vc_start, vc, peak, sum_front, sum_middle, sum_rear = out[:6]
-        self._state = out[6:42]
+        before, self._state = self._state, out[6:42]
         summary = StepSummary(az_mean=(vc - vc_start) / h, az_peak=peak,
-                              torque_mean=[sum_front / n, sum_middle / n, sum_rear / n])
+                              torque_mean=[sum_front / n, sum_middle / n, sum_rear / n],
+                              mounts=mount_accelerations(before[:6], self._state[:6], h,
+                                                         self.mounts))
         self._check_bounds(summary, *out[42:45])
         return summary
 
@@ -578,6 +591,7 @@ class PlanarRover:
                        _double_pointer(self._space_ptr, SPACE_DT_OFFSET)])
         loop = self.speed_loop
         constants = {"h_max": h_max, "dt_max": self.dt_max, "min_step": MIN_INTERNAL_STEP,
+                     "mount": [c for point in self.mounts for c in point],
                      "wheel_mass": self.masses.wheel_mass, "radius": self.radius,
                      "speed_limit": SPEED_LIMIT, "accel_limit": ACCEL_LIMIT,
                      "gap_limit": JOINT_GAP_LIMIT, "speed_loop": loop is not None}

@@ -13,6 +13,8 @@ from pathlib import Path
 
 from pymunk._chipmunk_cffi import ffi, lib
 
+from rover_planar.mounts import MOUNTS
+
 #: The compiled loop, next to this module.
 LIBRARY = Path(__file__).with_name("rover_substeps.so")
 #: Chipmunk functions the loop calls, in the order of Core's fields.
@@ -49,7 +51,8 @@ class RoverStep(ctypes.Structure):
                 + [("speed_loop", ctypes.c_long)]
                 + [(name, ctypes.c_double)
                    for name in ("loop_kp", "loop_ki", "loop_slip_max", "loop_integral")]
-                + [("integral", ctypes.c_double * 3), ("state", ctypes.c_double * 36)])
+                + [("integral", ctypes.c_double * 3), ("state", ctypes.c_double * 36),
+                   ("mount", ctypes.c_double * (2 * MOUNTS))])
 
 
 #: Chipmunk functions the compiled step calls to put the bodies back (RoverStep's setters).
@@ -122,7 +125,10 @@ class NativeSubsteps:
         context.pin_impulse[:] = [_address(p) for p in impulses[:5]]
         context.gear_impulse, context.space_dt = (_address(p) for p in impulses[5:])
         for name, value in constants.items():
-            setattr(context, name, value)
+            if name == "mount":
+                context.mount[:] = value
+            else:
+                setattr(context, name, value)
         return context
 
     def run(self, loads, integrals, omega_ref, dt, n):

@@ -41,6 +41,7 @@ typedef struct {
 /* per wheel: the 15 load values, then the expansion point z0, vx0, vz0, omega0, then
  * the soil's two-slope law kz_unload, kz_yield, yield_dz */
 enum { LOAD_SIZE = 15, STATION_SIZE = 22 };
+enum { MOUNTS = 4 }; /* rover_planar.mounts.MOUNTS */
 
 /* rover_planar.wheel_load.linearized_wheel_load; returns my_omega, writes fx, fz, my */
 static double wheel_load(const double* L, double dz, double dvx, double dvz, double domega,
@@ -216,9 +217,19 @@ typedef struct {
     double loop_integral;   /* the state: the speed loop's integral, */
     double integral[3];     /* the motors' integrals, */
     double state[36];       /* the bodies' (x, z, vx, vz, angle, spin) after the last step */
+    double mount[2 * MOUNTS]; /* the mount points (x, z) in the chassis frame [m] */
 } RoverStep;
 
-enum { ROVER_OUTPUTS = 32 };
+enum { ROVER_OUTPUTS = 32 + 2 * MOUNTS };
+
+/* rover_planar.mounts.point_velocity: world (vx, vz) of the point (xb, zb) of a body */
+static void point_velocity(const double* body, double xb, double zb, double* vx, double* vz) {
+    double c = cos(body[4]), s = sin(body[4]);
+    double rx = xb * c - zb * s;
+    double rz = xb * s + zb * c;
+    *vx = body[2] - body[5] * rz;
+    *vz = body[3] + body[5] * rx;
+}
 
 /* rover_planar.multibody.PlanarRover.stable_step */
 static double stable_step(const RoverStep* r, const double* loads) {
@@ -316,9 +327,9 @@ static int within_bounds(const RoverStep* r, const double* sub, double az_mean) 
 
 /*
  * in: speed_command, then the 3 x STATION_SIZE load values (the FMU's inputs in their order);
- * out: the 32 outputs in the order of RoverPlanar._published (per wheel query x, x, z,
- * vx, vz, omega, angle, motor torque; then chassis x, z, vx, pitch, az, az_peak, rocker
- * and bogie angles).
+ * out: the 32 + 2 MOUNTS outputs in the order of RoverPlanar._published (per wheel query
+ * x, x, z, vx, vz, omega, angle, motor torque; then chassis x, z, vx, pitch, az, az_peak,
+ * rocker and bogie angles; then each mount point's ax, az).
  */
 int rover_step(RoverStep* r, const double* in, double* out, double h) {
     const double tiny_step = 1e-9;  /* multibody.TINY_STEP: the Python step keeps all */
@@ -345,6 +356,14 @@ int rover_step(RoverStep* r, const double* in, double* out, double h) {
         return 1;
     }
     const double* s = sub + 6;
+    /* rover_planar.mounts.mount_accelerations: from the chassis before and after */
+    for (int j = 0; j < MOUNTS; ++j) {
+        double vx0, vz0, vx1, vz1;
+        point_velocity(r->state, r->mount[2 * j], r->mount[2 * j + 1], &vx0, &vz0);
+        point_velocity(s, r->mount[2 * j], r->mount[2 * j + 1], &vx1, &vz1);
+        out[32 + 2 * j] = (vx1 - vx0) / h;
+        out[33 + 2 * j] = (vz1 - vz0) / h;
+    }
     for (int k = 0; k < 36; ++k) r->state[k] = s[k];
     for (int i = 0; i < 3; ++i) r->integral[i] = integral[i];
     r->loop_integral = loop_integral;
