@@ -117,21 +117,27 @@ def shock_response_spectrum(x, dt, frequencies, q=DEFAULT_Q):
     Shock and Vibration Bulletin 51 (1981) 211-217; ISO 18431-4:2007.
     """
     x = np.asarray(x, dtype=float)
-    if not q > 0.5:
-        raise ValueError(f"Q = {q} is out of range: must be > 0.5")
-    zeta = 1.0 / (2.0 * q)
     out = np.empty(len(frequencies))
     for i, fn in enumerate(frequencies):
-        if not 0 < fn < 0.5 / dt:
-            raise ValueError(f"natural frequency {fn} Hz is out of range: (0, {0.5 / dt:g}) Hz")
-        wn = 2.0 * math.pi * fn
-        e = math.exp(-zeta * wn * dt)
-        k = wn * math.sqrt(1.0 - zeta * zeta) * dt
-        c, s = e * math.cos(k), e * math.sin(k)
-        sp = s / k
-        y = signal.lfilter([1.0 - sp, 2.0 * (sp - c), e * e - sp], [1.0, -2.0 * c, e * e], x)
-        out[i] = np.max(np.abs(y))
+        b, a = _srs_filter(dt, fn, q)
+        out[i] = np.max(np.abs(signal.lfilter(b, a, x)))
     return out
+
+
+def _srs_filter(dt, fn, q):
+    """(b, a) of Smallwood's ramp-invariant filter of the natural frequency ``fn`` [Hz]
+    and quality factor ``q`` at the sample interval ``dt`` [s] (shock_response_spectrum)."""
+    if not q > 0.5:
+        raise ValueError(f"Q = {q} is out of range: must be > 0.5")
+    if not 0 < fn < 0.5 / dt:
+        raise ValueError(f"natural frequency {fn} Hz is out of range: (0, {0.5 / dt:g}) Hz")
+    zeta = 1.0 / (2.0 * q)
+    wn = 2.0 * math.pi * fn
+    e = math.exp(-zeta * wn * dt)
+    k = wn * math.sqrt(1.0 - zeta * zeta) * dt
+    c, s = e * math.cos(k), e * math.sin(k)
+    sp = s / k
+    return [1.0 - sp, 2.0 * (sp - c), e * e - sp], [1.0, -2.0 * c, e * e]
 
 
 def loglog_interpolate(f, f_points, values):
@@ -182,3 +188,73 @@ def p95_50(spectra):
     with np.errstate(divide="ignore", invalid="ignore"):
         logs = np.where(spectra > 0, np.log10(spectra), np.nan)
     return 10.0 ** (np.mean(logs, axis=0) + P95_50 * np.std(logs, axis=0, ddof=1))
+
+
+class WelchPsd:
+    """welch_psd of a signal whose samples come in pieces (:meth:`add`), in a memory that
+    does not grow with its length: each whole segment is taken as it fills (Hann,
+    overlapping by half, less its mean), and :meth:`result` gives what welch_psd gives
+    for all the samples at once (the same segments; equal to rounding).
+
+    Parameters
+    ----------
+    dt : float
+        Sample interval [s].
+    resolution : float
+        Frequency resolution wanted [Hz] (segments of round(1 / (resolution dt)) samples).
+    """
+
+    def __init__(self, dt, resolution):
+        self.dt = float(dt)
+        self.segment = int(max(8, round(1.0 / (resolution * dt))))
+        self._window = signal.get_window("hann", self.segment)
+        self._held = np.empty(0)
+        self._power = np.zeros(self.segment // 2 + 1)
+        self.segments = 0
+
+    def add(self, x):
+        """Add samples ``x`` [g]."""
+        held = np.concatenate([self._held, np.asarray(x, dtype=float)])
+        n, step = self.segment, self.segment - self.segment // 2
+        start = 0
+        while start + n <= held.size:
+            s = held[start:start + n]
+            self._power += np.abs(np.fft.rfft(self._window * (s - s.mean()))) ** 2
+            self.segments += 1
+            start += step
+        self._held = held[start:]
+
+    def result(self):
+        """(f [Hz], PSD [g^2/Hz], info) as welch_psd; ValueError before a whole segment."""
+        if self.segments == 0:
+            raise ValueError(f"fewer samples than one segment of {self.segment}: no PSD")
+        n = self.segment
+        psd = self._power / self.segments / (np.sum(self._window ** 2) / self.dt)
+        psd[1:] *= 2.0
+        if n % 2 == 0:
+            psd[-1] /= 2.0
+        k = self.segments
+        rho2 = HANN_HALF_OVERLAP_CORRELATION ** 2 if k > 1 else 0.0
+        return (np.fft.rfftfreq(n, self.dt), psd,
+                {"resolution_hz": 1.0 / (n * self.dt), "segments": k,
+                 "dof": 2.0 * k / (1.0 + 2.0 * (1.0 - 1.0 / k) * rho2)})
+
+
+class StreamedSrs:
+    """shock_response_spectrum of a signal whose samples come in pieces (:meth:`add`):
+    each oscillator's filter carries its state from piece to piece (scipy.signal.lfilter's
+    ``zi``), so :attr:`peak` is the maximax of the whole signal."""
+
+    def __init__(self, dt, frequencies, q=DEFAULT_Q):
+        self.frequencies = np.asarray(frequencies, dtype=float)
+        self._filters = [(*_srs_filter(dt, fn, q), np.zeros(2)) for fn in self.frequencies]
+        self.peak = np.zeros(self.frequencies.size)
+
+    def add(self, x):
+        """Add samples ``x`` [g]."""
+        x = np.asarray(x, dtype=float)
+        if x.size == 0:
+            return
+        for i, (b, a, zi) in enumerate(self._filters):
+            y, zi[:] = signal.lfilter(b, a, x, zi=zi)
+            self.peak[i] = max(self.peak[i], float(np.max(np.abs(y))))

@@ -326,3 +326,19 @@ def test_extraction_stays_in_its_folder(archive, tmp_path):
     assert set(paths) == {"a", "b"} and paths["a"] == paths["b"]
     assert paths["a"].read_bytes() == zipfile.ZipFile(archive).read("resources/Gain.fmu")
     assert sorted(os.listdir(tmp_path)) == ["x"]
+
+
+def test_the_system_names_omsimulators_master_first(archive):
+    """OMSimulator adds a system only with its org.openmodelica annotation, which it
+    reads from the system's first annotation (issue 26: "Unable to add System" on the
+    archive as written before): the fixed-step master oms-ma at the archive's step."""
+    ssd = etree.fromstring(ssd_text(archive))
+    ns = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+          "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
+          "oms": "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd"}
+    first = ssd.find("ssd:System/ssd:Annotations/ssc:Annotation", ns)
+    assert first.get("type") == "org.openmodelica"
+    master = first.find("oms:Annotations/oms:SimulationInformation/oms:FixedStepMaster", ns)
+    assert master.get("description") == "oms-ma"
+    assert float(master.get("stepSize")) == read_ssp(archive).step
+    assert ssd.nsmap["oms"] == ns["oms"]

@@ -96,3 +96,25 @@ def test_p95_50_is_the_mean_plus_1645_sigma_of_the_logarithms():
     assert np.mean(10.0 ** logs < envelope) == pytest.approx(0.95, abs=0.03)
     with pytest.raises(ValueError, match="at least 2 runs"):
         vibration.p95_50([[1.0, 2.0]])
+
+
+def test_welch_and_srs_in_pieces_are_those_of_the_whole_signal():
+    """The streamed forms (cosim.vibration.WelchPsd, StreamedSrs) over a signal cut at
+    random places: the PSD of welch_psd to rounding, the same degrees of freedom, the
+    SRS maximax bit for bit."""
+    rng = np.random.default_rng(3)
+    dt = 0.0025
+    x = rng.normal(scale=0.05, size=50_001) + 0.2 * np.sin(2 * np.pi * 3.1 * np.arange(50_001) * dt)
+    pieces = np.split(x, np.sort(rng.integers(0, x.size, size=17)))
+    psd = vibration.WelchPsd(dt, 0.5)
+    f_srs = vibration.srs_frequencies(1.0, 40.0)
+    srs = vibration.StreamedSrs(dt, f_srs)
+    for piece in pieces:
+        psd.add(piece)
+        srs.add(piece)
+    f, ours, info = psd.result()
+    f0, theirs, info0 = vibration.welch_psd(x, dt, 0.5)
+    np.testing.assert_array_equal(f, f0)
+    np.testing.assert_allclose(ours, theirs, rtol=1e-10)
+    assert info == info0
+    assert np.array_equal(srs.peak, vibration.shock_response_spectrum(x, dt, f_srs))

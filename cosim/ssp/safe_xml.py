@@ -18,9 +18,12 @@ NS = {
     "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
     "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
     "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations",
+    "oms": "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd",
 }
 SSD_NAME = "SystemStructure.ssd"
 OSP_ANNOTATION = "com.opensimulationplatform"
+#: OMSimulator's annotation type: it opens an SSD only with its system's master in it.
+OMS_ANNOTATION = "org.openmodelica"
 #: Largest XML file read from an archive [bytes].
 MAX_XML = 32 * 1024 ** 2
 #: Parameter types of the parameter sets, and their Python types.

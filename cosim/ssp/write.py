@@ -12,7 +12,7 @@ from lxml import etree
 from cosim import master
 from cosim.outputs.staging import whole_file
 from cosim.ssp.cases import DEFAULT_SET, case_parameters, nominal_stop_time
-from cosim.ssp.safe_xml import (NS, OSP_ANNOTATION, SSD_NAME, SSP_VERSION, SUPPORTED_TYPES,
+from cosim.ssp.safe_xml import (NS, OMS_ANNOTATION, OSP_ANNOTATION, SSD_NAME, SSP_VERSION, SUPPORTED_TYPES,
                                 qname, validate_xml, xml_bytes)
 
 
@@ -149,6 +149,20 @@ def _default_experiment(ssd, step, stop_time):
     etree.SubElement(algorithm, qname("osp", "FixedStepAlgorithm"), baseStepSize=repr(float(step)))
 
 
+def _system_annotations(system, step):
+    """The system's master for OMSimulator (its ``org.openmodelica`` annotation, which it
+    reads from the system's first annotation and without which it cannot add the system:
+    "Unable to add System"): the fixed-step master oms-ma at the archive's step.
+    Measured with OMSimulator v3.0.0.post111 (commit b3cd4589, built from its sources) on
+    2026-12-24: the archive runs as written (docs/interoperability.md)."""
+    notes = etree.SubElement(system, qname("ssd", "Annotations"))
+    note = etree.SubElement(notes, qname("ssc", "Annotation"), type=OMS_ANNOTATION)
+    oms = etree.SubElement(note, qname("oms", "Annotations"))
+    info = etree.SubElement(oms, qname("oms", "SimulationInformation"))
+    etree.SubElement(info, qname("oms", "FixedStepMaster"), description="oms-ma",
+                     stepSize=repr(float(step)))
+
+
 def write_system(path, instances, connections, parameter_sets, default, step, stop_time,
                  descriptions=None, name="system"):
     """Write an SSP archive of any system of FMI 2.0 co-simulation FMUs.
@@ -166,7 +180,8 @@ def write_system(path, instances, connections, parameter_sets, default, step, st
     default : str
         The set bound by the system (and listed first in every component).
     step : float
-        Communication step [s], written as the OSP FixedStepAlgorithm annotation.
+        Communication step [s], written as the OSP FixedStepAlgorithm annotation and as
+        OMSimulator's fixed-step master (_system_annotations).
     stop_time : float
         DefaultExperiment stop time [s].
     descriptions : dict, optional
@@ -212,6 +227,7 @@ def write_system(path, instances, connections, parameter_sets, default, step, st
     for a, av, b, bv in connections:
         etree.SubElement(links, qname("ssd", "Connection"), startElement=a, startConnector=av,
                          endElement=b, endConnector=bv)
+    _system_annotations(system, step)
     if units:
         ssd.append(_units_element("ssd", units, unit_table))
     _default_experiment(ssd, step, stop_time)
