@@ -5,14 +5,16 @@ that both see the same machine load:
 - in process: ``master.simulate`` alone (FMU start, initialization, the coupled steps);
 - whole command: ``python cosim/run.py --surface S --quiet`` in a new process (Python
   start-up and imports, FMU start, co-simulation, CSV, JSON and the four PNGs), with and
-  without ``--direct``; also with ``--outputs summary`` (what a sweep of summaries pays).
+  without ``--direct``; also with ``--outputs summary`` (what a sweep of summaries pays)
+  and with ``--mount payload=0.2,0.3`` (the vibration environment's files and PNGs).
 
     python benchmarks/bench_cosim.py [--repeat N] [--surface S]
 
 Medians and minima of N rounds (after one warm-up round) and the machine's load average are
 printed: on a shared machine the load decides the figures, and the minimum is the run that
 was disturbed least. Targets (issue 16): whole command at or
-below 2.5 s, co-simulation / direct coupling at or below 1.25.
+below 2.5 s, co-simulation / direct coupling at or below 1.25; issue 27: the whole command
+with a mount point's environment at most 1.3 times its time without.
 """
 import argparse
 import os
@@ -31,6 +33,7 @@ from cosim.build import ensure_all  # noqa: E402
 
 TARGET_COMMAND = 2.5  # s
 TARGET_RATIO = 1.25
+TARGET_ENVIRONMENT = 1.3  # issue 27
 
 
 def timed(case, backend):
@@ -58,7 +61,8 @@ def main():
     ensure_all()
     case = master.Case(surface=args.surface)
     commands = {"FMI": (), "direct (--direct)": ("--direct",),
-                "FMI, --outputs summary": ("--outputs", "summary")}
+                "FMI, --outputs summary": ("--outputs", "summary"),
+                "FMI, --mount (issue 27)": ("--mount", "payload=0.2,0.3")}
     times = {"fmi": [], "direct": [], **{name: [] for name in commands}}
     loads = []
     for round_ in range(args.repeat + 1):  # round 0 warms the caches and is not counted
@@ -92,6 +96,11 @@ def main():
           "of the minima")
     print(f"  target: FMI whole command <= {TARGET_COMMAND} s: "
           f"{'met' if med['FMI'] <= TARGET_COMMAND else 'MISSED'}")
+    environment = statistics.median(m / f for m, f in zip(times["FMI, --mount (issue 27)"],
+                                                          times["FMI"]))
+    print(f"  ratio with the environment (--mount payload=0.2,0.3, its PSD, SRS, files and "
+          f"PNGs) / without: {environment:.3f} (median of the rounds' ratios; target <= "
+          f"{TARGET_ENVIRONMENT}: {'met' if environment <= TARGET_ENVIRONMENT else 'MISSED'})")
 
 
 if __name__ == "__main__":

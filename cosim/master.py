@@ -105,9 +105,17 @@ WHEEL_GOT = WHEEL_RECORD + tuple(name for name in WHEEL_ORIGIN + WHEEL_TRACK
                                  if name not in WHEEL_RECORD)
 ROVER_QUERY = tuple(f"query[{i}].x" for i in WHEELS)
 ROVER_WHEEL = tuple(f"wheel[{i}].{s}" for i in WHEELS for s in WHEEL_STATE)
+#: RoverPlanar's mount points (rover_planar.mounts.MOUNTS): a run names at most
+#: USER_MOUNTS of them (Case.mounts, in mount[1] ...), and the last one is the centroid
+#: (mount[MOUNT_SLOTS] at the chassis centre of mass), named CENTROID.
+MOUNT_SLOTS = 4
+USER_MOUNTS = MOUNT_SLOTS - 1
+CENTROID = "centroid"
+ROVER_MOUNTS = tuple(f"mount[{j}].{axis}" for j in range(1, MOUNT_SLOTS + 1)
+                     for axis in ("ax", "az"))
 ROVER_RECORD = (("chassis.x", "chassis.z", "chassis.vx", "chassis.pitch", "chassis.az",
                  "chassis.az_peak", "rocker.angle", "bogie.angle")
-                + tuple(f"motor[{i}].torque" for i in WHEELS))
+                + tuple(f"motor[{i}].torque" for i in WHEELS) + ROVER_MOUNTS)
 ROVER_INPUTS = tuple(f"wheel[{i}].{s}" for i in WHEELS for s in ROVER_LOADS)
 TERRAIN_OUT = tuple(f"height[{i}]" for i in WHEELS) + tuple(f"slope[{i}]" for i in WHEELS)
 
@@ -153,6 +161,11 @@ class Case:
         all three wheel_soil instances, and a wheel's own setting (wheel1 ...) of a
         variable wins over the same variable of "wheels" whatever their order (so that
         the same settings are always the same physics).
+    mounts : tuple
+        Mount points whose vibration environment the run reports (issue 27): at most
+        USER_MOUNTS (name, x [m], z [m]) in the chassis frame (from the chassis centre of
+        mass, x forward, z up), RoverPlanar's mount[1] ...; with them the centroid is
+        one more (CENTROID). Empty (default): no environment.
     """
     surface: str = "rough_mare"
     speed: float = 200.0
@@ -161,6 +174,7 @@ class Case:
     step: float | None = None
     soil: str | None = None
     settings: dict = field(default_factory=dict)
+    mounts: tuple = ()
 
     def __post_init__(self):
         if self.step is None:
@@ -187,6 +201,8 @@ class Case:
                                  f"{', '.join(soil_codes)}")
             for i in WHEELS:
                 params[f"wheel{i}"]["soil.set"] = soil_codes[self.soil]
+        for j, (_, x, z) in enumerate(check_mounts(self.mounts), start=1):
+            params["rover"].update({f"mount[{j}].x": x, f"mount[{j}].z": z})
         # "wheels" first: a wheel's own setting then overrides it, in any order given
         ordered = sorted(self.settings.items(), key=lambda item: item[0] != "wheels")
         for instance, values in ordered:
@@ -197,6 +213,37 @@ class Case:
                                      f"{', '.join(list(INSTANCES) + ['wheels'])}")
                 params[target].update(values)
         return params
+
+
+def check_mounts(mounts):
+    """The mount points of Case.mounts as (name, x, z) tuples; ValueError naming a bad
+    one: more than USER_MOUNTS, a name that is empty, repeated, CENTROID or not letters,
+    digits, "_" and "-", or a position outside [-10, 10] m (RoverPlanar's range)."""
+    mounts = tuple((str(name), float(x), float(z)) for name, x, z in mounts)
+    if len(mounts) > USER_MOUNTS:
+        raise ValueError(f"{len(mounts)} mount points: at most {USER_MOUNTS} (with the "
+                         f"{CENTROID}, RoverPlanar's {MOUNT_SLOTS})")
+    names = [name for name, _, _ in mounts]
+    for name, x, z in mounts:
+        if not name or name == CENTROID or names.count(name) > 1 or \
+                not all(c.isalnum() or c in "_-" for c in name):
+            raise ValueError(f"mount name {name!r}: names are letters, digits, '_' and '-', "
+                             f"each once, not {CENTROID!r} (always a mount point)")
+        for axis, value in (("x", x), ("z", z)):
+            if not (math.isfinite(value) and -10.0 <= value <= 10.0):
+                raise ValueError(f"mount {name}: {axis} = {value!r} m is out of range: "
+                                 "must be in [-10, 10] m")
+    return mounts
+
+
+def mount_points(case):
+    """[(name, slot j, x [m], z [m])] of the environment's points: the case's mounts in
+    mount[1] ..., then the centroid in mount[MOUNT_SLOTS]; [] without mounts."""
+    mounts = check_mounts(case.mounts)
+    if not mounts:
+        return []
+    return ([(name, j, x, z) for j, (name, x, z) in enumerate(mounts, start=1)]
+            + [(CENTROID, MOUNT_SLOTS, 0.0, 0.0)])
 
 
 class SimulationFailed(RuntimeError):

@@ -95,6 +95,18 @@ def build_parser():
                         help="what to write: " + "; ".join(
                             f"{k}: {v}" for k, v in run_summary.OUTPUTS.items())
                         + " (default all)")
+    parser.add_argument("--mount", dest="mounts", action="append", default=[],
+                        metavar="NAME=X,Z",
+                        help=f"a mount point on the chassis (x forward, z up, metres from "
+                             f"its centre of mass; at most {master.USER_MOUNTS}, repeatable): "
+                             "writes its vibration environment, with the centroid's "
+                             "(mounts.csv, psd.csv, srs.csv, psd.png, srs.png, "
+                             "summary.json's environment)")
+    parser.add_argument("--test-level", metavar="FILE", type=Path, default=None,
+                        help="a test level to compare the mount points' PSDs with: CSV of "
+                             "frequency [Hz], level [g2/Hz] (log-log between its points, as "
+                             "a GEVS curve); the margins per octave band go into the summary "
+                             "and the PSD plot shows it")
     parser.add_argument("--timeseries", choices=TIMESERIES, default=None,
                         help="the time series file: csv (timeseries.csv, the default), parquet "
                              "(timeseries.parquet: columnar, compressed, for long runs; needs "
@@ -118,7 +130,7 @@ CASE_DEFAULTS = {"surface": "rough_mare", "speed": 200.0, "length": 10.0, "seed"
 #: Options that --ssp replaces with its parameter set: {argparse dest: option}.
 SSP_REPLACES = {"surface": "--surface", "speed": "--speed", "length": "--length",
                 "seed": "--seed", "step": "--step", "soil": "--soil", "settings": "--set",
-                "direct": "--direct"}
+                "direct": "--direct", "mounts": "--mount"}
 
 
 def ssp_case(parser, args):
@@ -143,7 +155,48 @@ def case_from_args(args):
     given = {name: getattr(args, name) for name in CASE_DEFAULTS}
     case = {name: default if given[name] is None else given[name]
             for name, default in CASE_DEFAULTS.items()}
-    return master.Case(**case, step=args.step, soil=args.soil, settings=settings)
+    mounts = tuple(parse_mount(text) for text in args.mounts)
+    return master.Case(**case, step=args.step, soil=args.soil, settings=settings,
+                       mounts=master.check_mounts(mounts))
+
+
+def parse_mount(text):
+    """``NAME=X,Z`` -> (name, x [m], z [m])."""
+    name, sep, position = text.partition("=")
+    parts = position.split(",")
+    try:
+        if not sep or len(parts) != 2:
+            raise ValueError
+        x, z = (float(p) for p in parts)
+    except ValueError:
+        raise ValueError(f"--mount {text!r}: expected NAME=X,Z (metres in the chassis frame), "
+                         "e.g. payload=0.2,0.3") from None
+    return name, x, z
+
+
+def read_test_level(path):
+    """(frequencies [Hz], levels [g2/Hz]) of a --test-level CSV (a header line allowed);
+    ValueError naming what is wrong."""
+    import numpy as np
+
+    try:
+        rows = [line.split(",") for line in path.read_text().splitlines() if line.strip()]
+    except OSError as exc:
+        raise ValueError(f"--test-level {path}: {cli.describe_os_error(exc)}") from None
+    try:
+        float(rows[0][0]) if rows else None
+    except ValueError:
+        rows = rows[1:]  # the header
+    try:
+        table = np.array([[float(a), float(b)] for a, b in rows])
+    except ValueError:
+        raise ValueError(f"--test-level {path}: each line must be frequency [Hz], level "
+                         "[g2/Hz]") from None
+    if len(table) < 2 or not np.all(np.isfinite(table)) or np.any(table <= 0.0) or \
+            np.any(np.diff(table[:, 0]) <= 0.0):
+        raise ValueError(f"--test-level {path}: needs at least 2 points of increasing "
+                         "frequency > 0 Hz and levels > 0 g2/Hz")
+    return table[:, 0], table[:, 1]
 
 
 # -- the run ---------------------------------------------------------------------------
@@ -224,6 +277,12 @@ def _main(argv):
         timeseries = timeseries_of(args.outputs, args.timeseries)
         if timeseries is not None:
             check_timeseries(timeseries)
+        test_level = None
+        if args.test_level is not None:
+            if not case.mounts:
+                raise ValueError("--test-level compares the mount points' PSDs: give "
+                                 "--mount NAME=X,Z")
+            test_level = read_test_level(args.test_level)
         folder = args.out if args.out is not None else default_folder(case, backend, system)
         run_summary.check_run_folder(folder)
         cli.writable_folder(folder.parent)
@@ -233,7 +292,7 @@ def _main(argv):
     flag = cli.InterruptFlag()
     with flag.installed():
         try:
-            return _run(args, case, backend, system, parameter_set, folder, flag)
+            return _run(args, case, backend, system, parameter_set, folder, flag, test_level)
         except cli.Interrupted:
             print(f"interrupted: the run was stopped and nothing of it is written "
                   f"({folder} is as it was)", file=sys.stderr)
@@ -247,18 +306,20 @@ def _main(argv):
                          "it was)", 1)
 
 
-def _run(args, case, backend, system, parameter_set, folder, flag):
+def _run(args, case, backend, system, parameter_set, folder, flag, test_level=None):
     prepare(backend)
     # the plots' process imports matplotlib while the co-simulation runs
     plotter = take_plotter(args.outputs)
     try:
-        return _run_with(plotter, args, case, backend, system, parameter_set, folder, flag)
+        return _run_with(plotter, args, case, backend, system, parameter_set, folder, flag,
+                         test_level)
     finally:  # a run that failed or was stopped leaves no plots' process behind
         if plotter is not None:
             plotter.cancel()
 
 
-def _run_with(plotter, args, case, backend, system, parameter_set, folder, flag):
+def _run_with(plotter, args, case, backend, system, parameter_set, folder, flag,
+              test_level=None):
     update, bar = _progress_bar(args.quiet)
 
     def progress(k, n):
@@ -287,7 +348,7 @@ def _run_with(plotter, args, case, backend, system, parameter_set, folder, flag)
             save_failure(failure.result, staging, what_ran, failure)
         else:
             try:
-                figures = save(result, staging, what_ran, args.outputs, plotter)
+                figures = save(result, staging, what_ran, args.outputs, plotter, test_level)
             except run_summary.NoAnalysisWindow as exc:  # the run's outcome: kept, exit 1
                 save_failure(result, staging, what_ran, exc)
                 failure = exc

@@ -15,6 +15,7 @@ from pathlib import Path
 from cosim import master
 from cosim.outputs import run_plots, run_summary
 from cosim.outputs.record import StreamedRecord
+from cosim.outputs.time_series import write_table
 
 #: Where cosim/run.py writes a run without --out: ``results/<Run.folder_name>``.
 DEFAULT_OUT = Path("results")
@@ -22,7 +23,9 @@ WHEEL_INSTANCES = tuple(f"wheel{i}" for i in master.WHEELS)
 #: FMU variables that a Case field sets; the spec must use the field.
 RESERVED = {("terrain", "surface"): "surface", ("terrain", "seed"): "seed",
             ("terrain", "length"): "length", ("rover", "speed_command"): "speed",
-            **{(w, "soil.set"): "soil" for w in WHEEL_INSTANCES + ("wheels",)}}
+            **{(w, "soil.set"): "soil" for w in WHEEL_INSTANCES + ("wheels",)},
+            **{("rover", f"mount[{j}].{axis}"): "mount"
+               for j in range(1, master.MOUNT_SLOTS + 1) for axis in ("x", "z")}}
 
 @dataclass(frozen=True)
 class Run:
@@ -106,6 +109,8 @@ def rerun_command(case, backend, ssp_file=None, parameter_set=None):
     for instance, values in sorted(case.settings.items()):
         words += [w for variable, value in sorted(values.items())
                   for w in ("--set", f"{instance}.{variable}={float(value)!r}")]
+    for name, x, z in case.mounts:
+        words += ["--mount", f"{name}={float(x)!r},{float(z)!r}"]
     if backend == "direct":
         words.append("--direct")
     return shlex.join(words)
@@ -128,6 +133,7 @@ def run_record(case, backend, system=None, parameter_set=None):
         ssp_record = {"file": str(system.path), "sha256": file_sha256(system.path),
                       "parameter_set": parameter_set}
     return {"soil": soil,
+            **({"mounts": {name: [x, z] for name, x, z in case.mounts}} if case.mounts else {}),
             "settings": {inst: {var: float(v) for var, v in sorted(values.items())}
                          for inst, values in sorted(case.settings.items())},
             "backend": backend, "ssp": ssp_record,
@@ -143,6 +149,8 @@ def default_folder(case, backend, system=None):
     parameters = {"surface": case.surface, "speed": case.speed, "length": case.length,
                   "seed": case.seed, "step": case.step, "soil": case.soil,
                   "settings": case.settings}
+    if case.mounts:  # (a run without keeps the key it had before mounts existed)
+        parameters["mounts"] = [list(m) for m in case.mounts]
     if system is not None:
         backend = f"ssp:{file_sha256(system.path)}"
     return DEFAULT_OUT / Run(parameters, backend, run_key(parameters, backend)).folder_name
@@ -181,12 +189,20 @@ def streamed_record(folder, case, outputs="all", timeseries=None):
     return StreamedRecord(folder, case, timeseries_of(outputs, timeseries), outputs == "all")
 
 
-def save(result, folder, record=None, outputs="all", plotter=None):
+def save(result, folder, record=None, outputs="all", plotter=None, test_level=None):
     """Write the summary (with ``record``, what ran) and plots (``outputs``: a key of
     run_summary.OUTPUTS) of a run whose time series went into ``folder`` as it ran
-    (streamed_record); returns the summary. With ``plotter`` (a
-    cosim.outputs.plot_process.PlotProcess) the plots are drawn there."""
-    figures = run_summary.summary(result, record)
+    (streamed_record); with mount points also psd.csv and srs.csv (not for a summary
+    only) and the environment's margins below ``test_level`` (run_summary.summary);
+    returns the summary. With ``plotter`` (a cosim.outputs.plot_process.PlotProcess) the
+    plots are drawn there."""
+    figures = run_summary.summary(result, record, test_level)
+    stats = run_summary.run_stats(result)
+    if outputs != "summary" and stats.environment is not None and \
+            "note" not in figures["environment"]:
+        psd, psd_header, srs, srs_header = run_summary.environment_tables(stats)
+        write_table(folder / "psd.csv", psd_header, psd)
+        write_table(folder / "srs.csv", srs_header, srs)
     if outputs == "all" and plotter is not None:
         plotter.send(result, figures, folder)
     run_summary.write_summary(figures, folder / "summary.json")

@@ -5,11 +5,19 @@ of a test level over a predicted environment per octave band, and the P95/50 env
 of several runs (the maximum predicted environment of NASA-HDBK-7005).
 
 Accelerations in g here (cosim.analysis.G0 = 9.80665 m/s^2 per g); PSDs in g^2/Hz.
+
+A run imports no scipy for it (scipy.signal takes 0.6 to 0.8 s to import here): the
+streamed PSD (WelchPsd) is numpy's FFT of Hann segments, the SRS's oscillators run in a
+small compiled filter (cosim/outputs/srs_filter.c, scipy.signal.lfilter's arithmetic bit
+for bit, built by cosim.build.build_master) or, where it is not built, in lfilter itself.
 """
+import ctypes
 import math
+from pathlib import Path
 
 import numpy as np
-from scipy import integrate, signal
+
+from cosim.analysis import hann_window
 
 #: Correlation of Hann-windowed segments overlapping by half (Harris 1978, Table 1:
 #: 16.7 %), for the degrees of freedom of Welch's estimate.
@@ -59,6 +67,8 @@ def welch_psd(x, dt, resolution):
     if not (dt > 0 and math.isfinite(dt)) or not (resolution > 0 and math.isfinite(resolution)):
         raise ValueError(f"sample interval {dt} s and resolution {resolution} Hz must be > 0")
     segment = int(min(x.size, max(8, round(1.0 / (resolution * dt)))))
+    from scipy import signal
+
     f, psd = signal.welch(x, fs=1.0 / dt, window="hann", nperseg=segment,
                           noverlap=segment // 2, detrend="constant", scaling="density")
     k = 1 + (x.size - segment) // (segment - segment // 2)
@@ -71,7 +81,8 @@ def grms(f, psd, f_low=0.0, f_high=math.inf):
     """Root mean square of the acceleration between ``f_low`` and ``f_high`` [Hz]: the
     square root of the PSD's integral over the band (trapezoidal rule) [g]."""
     band = (f >= f_low) & (f <= f_high)
-    return float(math.sqrt(max(integrate.trapezoid(psd[band], f[band]), 0.0)))
+    f, psd = f[band], psd[band]
+    return float(math.sqrt(max(np.sum((psd[1:] + psd[:-1]) * np.diff(f)) / 2.0, 0.0)))
 
 
 def srs_frequencies(f_low, f_high, per_octave=12):
@@ -116,12 +127,9 @@ def shock_response_spectrum(x, dt, frequencies, q=DEFAULT_Q):
     Smallwood, "An improved recursive formula for calculating shock response spectra",
     Shock and Vibration Bulletin 51 (1981) 211-217; ISO 18431-4:2007.
     """
-    x = np.asarray(x, dtype=float)
-    out = np.empty(len(frequencies))
-    for i, fn in enumerate(frequencies):
-        b, a = _srs_filter(dt, fn, q)
-        out[i] = np.max(np.abs(signal.lfilter(b, a, x)))
-    return out
+    srs = StreamedSrs(dt, frequencies, q)
+    srs.add(x)
+    return srs.peak
 
 
 def _srs_filter(dt, fn, q):
@@ -207,7 +215,7 @@ class WelchPsd:
     def __init__(self, dt, resolution):
         self.dt = float(dt)
         self.segment = int(max(8, round(1.0 / (resolution * dt))))
-        self._window = signal.get_window("hann", self.segment)
+        self._window = hann_window(self.segment)  # scipy's get_window("hann"), bit for bit
         self._held = np.empty(0)
         self._power = np.zeros(self.segment // 2 + 1)
         self.segments = 0
@@ -240,21 +248,47 @@ class WelchPsd:
                  "dof": 2.0 * k / (1.0 + 2.0 * (1.0 - 1.0 / k) * rho2)})
 
 
+#: The compiled oscillators of StreamedSrs, built in place by cosim.build.build_master.
+SRS_LIBRARY = Path(__file__).with_name("outputs") / "srs_filter.so"
+
+
+def _compiled_srs():
+    """``srs_maximax`` of SRS_LIBRARY, or None where it cannot be loaded."""
+    try:
+        function = ctypes.CDLL(str(SRS_LIBRARY)).srs_maximax
+    except (OSError, AttributeError):
+        return None
+    function.restype = None
+    function.argtypes = (ctypes.c_void_p,) * 4 + (ctypes.c_long, ctypes.c_long)
+    return function
+
+
 class StreamedSrs:
     """shock_response_spectrum of a signal whose samples come in pieces (:meth:`add`):
-    each oscillator's filter carries its state from piece to piece (scipy.signal.lfilter's
-    ``zi``), so :attr:`peak` is the maximax of the whole signal."""
+    each oscillator's filter carries its state from piece to piece, so :attr:`peak` is
+    the maximax of the whole signal. The filters run in srs_filter.c where it is built,
+    else in scipy.signal.lfilter (its ``zi``), with the same numbers."""
 
     def __init__(self, dt, frequencies, q=DEFAULT_Q):
         self.frequencies = np.asarray(frequencies, dtype=float)
-        self._filters = [(*_srs_filter(dt, fn, q), np.zeros(2)) for fn in self.frequencies]
+        filters = [_srs_filter(dt, fn, q) for fn in self.frequencies]
+        self._coef = np.array([b + a[1:] for b, a in filters])   # b0 b1 b2 a1 a2
+        self._state = np.zeros((self.frequencies.size, 2))
         self.peak = np.zeros(self.frequencies.size)
+        self._compiled = _compiled_srs()
 
     def add(self, x):
         """Add samples ``x`` [g]."""
-        x = np.asarray(x, dtype=float)
+        x = np.ascontiguousarray(x, dtype=float)
         if x.size == 0:
             return
-        for i, (b, a, zi) in enumerate(self._filters):
-            y, zi[:] = signal.lfilter(b, a, x, zi=zi)
+        if self._compiled is not None:
+            self._compiled(self._coef.ctypes.data, self._state.ctypes.data,
+                           self.peak.ctypes.data, x.ctypes.data, x.size, self.peak.size)
+            return
+        from scipy import signal
+
+        for i, (b0, b1, b2, a1, a2) in enumerate(self._coef):
+            y, self._state[i] = signal.lfilter([b0, b1, b2], [1.0, a1, a2], x,
+                                               zi=self._state[i])
             self.peak[i] = max(self.peak[i], float(np.max(np.abs(y))))

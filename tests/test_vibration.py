@@ -117,4 +117,18 @@ def test_welch_and_srs_in_pieces_are_those_of_the_whole_signal():
     np.testing.assert_array_equal(f, f0)
     np.testing.assert_allclose(ours, theirs, rtol=1e-10)
     assert info == info0
-    assert np.array_equal(srs.peak, vibration.shock_response_spectrum(x, dt, f_srs))
+    lfilter = [np.max(np.abs(signal.lfilter(*vibration._srs_filter(dt, fn, 10.0), x)))
+               for fn in f_srs]
+    assert np.array_equal(srs.peak, lfilter)
+
+
+def test_the_compiled_oscillators_are_lfilters_bit_for_bit(monkeypatch):
+    """srs_filter.c (scipy.signal.lfilter's arithmetic) against lfilter itself, the
+    fallback where the library is not built."""
+    assert vibration._compiled_srs() is not None
+    x = np.random.default_rng(4).normal(size=20_000)
+    f = vibration.srs_frequencies(1.0, 100.0)
+    compiled = vibration.shock_response_spectrum(x, 0.001, f)
+    monkeypatch.setattr(vibration, "SRS_LIBRARY", vibration.SRS_LIBRARY.with_name("none.so"))
+    assert vibration._compiled_srs() is None
+    assert np.array_equal(compiled, vibration.shock_response_spectrum(x, 0.001, f))

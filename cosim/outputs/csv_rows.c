@@ -1,4 +1,4 @@
-/* The rows of the run's CSV (cosim.results.TableWriter) formatted in one call.
+/* The rows of the run's CSV (cosim.outputs.time_series.TableWriter) formatted in one call.
 
    Each value is written as Python's '%.10g' % value writes it, which is what
    numpy.savetxt(fmt="%.10g") does row by row: CPython formats a float for '%' with

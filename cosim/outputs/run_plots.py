@@ -28,7 +28,11 @@ PNG_COMPRESSION = 1
 #: Each PNG's figure: height [in], rows of axes, and the minor ticks of its x axis that a
 #: blank figure made in advance gets (the spectrum's log axis draws about 40).
 FIGURE_LAYOUT = {"acceleration.png": (4, 1, 0), "forces.png": (6, 2, 0),
-                 "spectrum.png": (4, 1, 40), "profile.png": (4, 1, 0)}
+                 "spectrum.png": (4, 1, 40), "profile.png": (4, 1, 0),
+                 "psd.png": (4, 1, 0), "srs.png": (4, 1, 0)}
+#: The environment's PNGs of a run with mount points, each drawn with a PNG of PLOTS (in
+#: its group of the plots' processes): {that PNG: environment PNG}.
+ENVIRONMENT_PLOTS = {"acceleration.png": "psd.png", "spectrum.png": "srs.png"}
 
 
 #: Major ticks per axis of a blank figure made in advance (the default run draws 6 to 10).
@@ -153,9 +157,33 @@ def write_plots(result, figures, folder, names=PLOTS, blanks=None):
         axes[0].legend(fontsize=8)
         return fig
 
+    def environment(kind):
+        def draw():
+            fig, ax = figure(f"{kind}.png")
+            for label, f, values in run.environment[kind]:
+                keep = f > 0
+                ax.plot(f[keep], values[keep], lw=0.8, label=label,
+                        ls="-" if label.endswith(".az") else "--")
+            level = (figures.get("environment") or {}).get("test_level")
+            if kind == "psd" and level is not None:
+                ax.plot(level["frequencies_hz"], level["levels_g2_per_hz"], color="black",
+                        lw=1.2, label="test level")
+            unit = "PSD [g2/Hz]" if kind == "psd" else "SRS, Q = 10 [g]"
+            what = ("acceleration PSD (Welch)" if kind == "psd" else
+                    "shock response spectrum (maximax absolute acceleration)")
+            ax.set(xlabel="frequency [Hz]" if kind == "psd" else "natural frequency [Hz]",
+                   ylabel=unit, xscale="log", yscale="log", title=f"{what}, {title}")
+            ax.legend(fontsize=7, ncol=2)
+            return fig
+        return draw
+
     drawers = {"acceleration.png": acceleration, "spectrum.png": spectrum,
-               "profile.png": profile, "forces.png": forces}
-    return [_save(drawers[name](), folder / name) for name in PLOTS if name in names]
+               "profile.png": profile, "forces.png": forces,
+               "psd.png": environment("psd"), "srs.png": environment("srs")}
+    wanted = [name for name in PLOTS if name in names]
+    if getattr(run, "environment", None) is not None:  # each group draws its companion
+        wanted += [ENVIRONMENT_PLOTS[name] for name in wanted if name in ENVIRONMENT_PLOTS]
+    return [_save(drawers[name](), folder / name) for name in wanted]
 
 
 def _save(fig, path):
@@ -173,6 +201,19 @@ def _save(fig, path):
                      text={"Software": software}, level=PNG_COMPRESSION)
 
 
+def _environment_curves(stats):
+    """{"psd": [(label, f, psd)], "srs": [(label, f, srs)]} of the mount points (g^2/Hz;
+    g), or None: no environment, or a window shorter than one PSD segment."""
+    env = stats.environment
+    if env is None or next(iter(env.psd.values())).segments == 0:
+        return None
+    keys = [(name, axis) for name, *_ in env.points for axis in ("az", "ax")]
+    return {"psd": [(f"{name}.{axis}", *env.psd[(name, axis)].result()[:2])
+                    for name, axis in keys],
+            "srs": [(f"{name}.{axis}", env.srs_frequencies, env.srs[(name, axis)].peak)
+                    for name, axis in keys]}
+
+
 class PlotRecord:
     """What :func:`write_plots` draws of a run (a cosim.master.Result), from its RunStats
     (run_stats): the case's surface, speed and seed, the plotted traces ({name of
@@ -184,6 +225,7 @@ class PlotRecord:
 
     def __init__(self, result):
         stats = analysis_window(run_stats(result))
+        self.environment = _environment_curves(stats)
         if stats.traces is None:
             raise ValueError("the run gathered no plotted traces (its record was streamed "
                              "for a run without plots)")

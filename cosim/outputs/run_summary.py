@@ -23,7 +23,7 @@ import numpy as np
 from cosim import analysis
 from cosim.outputs import PLOTS
 from cosim.outputs.staging import check_name, check_own_folder
-from cosim.outputs.stats import RECORD_CHUNK, RunStats
+from cosim.outputs.stats import RECORD_CHUNK, SRS_Q, RunStats
 
 WHEELS = (1, 2, 3)
 
@@ -50,7 +50,8 @@ def output_files(outputs, timeseries_files=("timeseries.csv",)):
 
 #: The files a run folder holds (cosim/run.py, the runs of a sweep). A folder holding
 #: nothing else is a run's: a new run may replace it whole.
-RUN_FILES = ("timeseries.csv", "timeseries.parquet", "summary.json", "acceleration.png", "spectrum.png",
+RUN_FILES = ("timeseries.csv", "timeseries.parquet", "mounts.csv", "psd.csv", "srs.csv",
+             "psd.png", "srs.png", "summary.json", "acceleration.png", "spectrum.png",
              "profile.png", "forces.png", "error.txt")
 
 
@@ -91,9 +92,12 @@ def vane_heights(case):
 
 def new_stats(case, columns, n_max, profile_start, traces=True):
     """The empty RunStats of a run of ``case`` (cosim.outputs.stats); ``traces``: gather
-    the plotted traces (False for a run without plots)."""
+    the plotted traces (False for a run without plots); the environment of the case's
+    mount points (cosim.master.mount_points), where it names any."""
+    from cosim.master import mount_points
+
     return RunStats(columns, case.step, profile_start, vane_heights(case), n_max, PEAK_WINDOW,
-                    traces)
+                    traces, mount_points(case))
 
 
 def run_stats(result):
@@ -193,10 +197,11 @@ def analysis_window(stats):
     return stats
 
 
-def summary(result, record=None):
+def summary(result, record=None, test_level=None):
     """Dict of the run's figures (SI units, accelerations also in g), after ``record``
     (what ran: cosim.runs.run_record) when given. From the RunStats of the run
-    (run_stats): the same figures whether the record was kept or streamed."""
+    (run_stats): the same figures whether the record was kept or streamed. With mount
+    points, "environment" (environment_figures; ``test_level``: its margins)."""
     stats = analysis_window(run_stats(result))
     az = stats.spectra["rover.chassis.az"]
     f, amp = az.amplitude()
@@ -230,7 +235,72 @@ def summary(result, record=None):
                      "method": ("whole window" if az.whole else
                                 f"Welch, {az.segments} Hann segments of {az.segment} "
                                 "samples overlapping by half")},
+        **({} if stats.environment is None else
+           {"environment": environment_figures(stats, test_level)}),
     }
+
+
+def environment_figures(stats, test_level=None):
+    """summary.json's "environment" of a run with mount points (cosim.outputs.stats.
+    Environment), None without: per point its position and, per axis, GRMS and the PSD's
+    and SRS's peaks; how the PSD and SRS were taken; with ``test_level`` ((frequencies
+    [Hz], levels [g^2/Hz]), a test's breakpoints) each PSD's margin below it per octave
+    band and the worst of them (cosim.vibration.octave_margins)."""
+    from cosim import vibration
+
+    env = stats.environment
+    if env is None:
+        return None
+    first = next(iter(env.psd.values()))
+    if first.segments == 0:
+        return {"note": f"the analysis window holds fewer samples than one PSD segment "
+                        f"({first.segment * env.step:g} s): no environment"}
+    out = {"points": {}}
+    worst = None
+    for name, _, x, z in env.points:
+        point = {"x_m": x, "z_m": z}
+        for axis in ("az", "ax"):
+            f, psd, info = env.psd[(name, axis)].result()
+            k = 1 + int(np.argmax(psd[1:]))
+            srs = env.srs[(name, axis)].peak
+            i = int(np.argmax(srs))
+            figures = {"grms_g": vibration.grms(f, psd), "psd_peak_g2_per_hz": float(psd[k]),
+                       "psd_peak_hz": float(f[k]), "srs_peak_g": float(srs[i]),
+                       "srs_peak_hz": float(env.srs_frequencies[i])}
+            if test_level is not None:
+                bands = vibration.octave_margins(f, psd, *test_level)
+                figures["test_level_margins_db"] = bands
+                for band in bands:
+                    if worst is None or band["margin_db"] < worst["margin_db"]:
+                        worst = {"margin_db": band["margin_db"], "band_hz": band["centre_hz"],
+                                 "at": f"{name}.{axis}"}
+            point[axis] = figures
+        out["points"][name] = point
+    out["psd"] = {"method": "Welch: Hann segments overlapping by half, each less its mean, "
+                            "density scaling, of the step means",
+                  "resolution_hz": info["resolution_hz"], "segments": info["segments"],
+                  "dof": info["dof"], "band_hz": [0.0, 0.5 / env.step]}
+    out["srs"] = {"method": "maximax absolute acceleration, Smallwood's ramp-invariant filter",
+                  "q": SRS_Q, "per_octave": 12,
+                  "band_hz": [float(env.srs_frequencies[0]), float(env.srs_frequencies[-1])]}
+    if test_level is not None:
+        out["test_level"] = {"frequencies_hz": [float(v) for v in test_level[0]],
+                             "levels_g2_per_hz": [float(v) for v in test_level[1]],
+                             "worst": worst}
+    return out
+
+
+def environment_tables(stats):
+    """(psd rows, psd header, srs rows, srs header) of psd.csv and srs.csv: frequency
+    first, then NAME.az and NAME.ax of each point (g^2/Hz; g)."""
+    env = stats.environment
+    keys = [(name, axis) for name, *_ in env.points for axis in ("az", "ax")]
+    f = env.psd[keys[0]].result()[0]
+    psd = np.column_stack([f] + [env.psd[k].result()[1] for k in keys])
+    srs = np.column_stack([env.srs_frequencies] + [env.srs[k].peak for k in keys])
+    names = [f"{name}.{axis}" for name, axis in keys]
+    return (psd, ",".join(['"frequency [Hz]"'] + [f'"{n} [g2/Hz]"' for n in names]),
+            srs, ",".join(['"natural frequency [Hz]"'] + [f'"{n} [g]"' for n in names]))
 
 
 def case_fields(case):

@@ -231,6 +231,55 @@ class Traces:
                 np.concatenate(ys) if ys else np.empty(0))
 
 
+#: The environment's analysis (cosim.vibration): the PSD's resolution [Hz], the SRS's
+#: quality factor, its lowest natural frequency [Hz] and its highest as a fraction of
+#: the sample rate (Smallwood's filter wants f_n dt below about 0.1), 1/12 octave apart.
+PSD_RESOLUTION = 0.5
+SRS_Q = 10.0
+SRS_LOWEST = 1.0
+SRS_HIGHEST_PER_RATE = 0.1
+AXES = ("az", "ax")
+
+
+class Environment:
+    """The vibration environment of mount points (issue 27), gathered in pieces: per
+    point and axis the acceleration's Welch PSD and maximax SRS over the analysis window
+    [g] (cosim.vibration.WelchPsd, StreamedSrs), its samples the communication step's
+    means.
+
+    Parameters
+    ----------
+    points : list of (str, int, float, float)
+        (name, RoverPlanar mount slot j, x [m], z [m]) (cosim.master.mount_points).
+    step : float
+        Sample interval: the communication step [s].
+    """
+
+    def __init__(self, points, step):
+        from cosim import vibration  # scipy: only for a run that reports an environment
+
+        self.points = points
+        self.step = float(step)
+        self.srs_frequencies = vibration.srs_frequencies(SRS_LOWEST,
+                                                         SRS_HIGHEST_PER_RATE / self.step)
+        self.psd = {(name, axis): vibration.WelchPsd(self.step, PSD_RESOLUTION)
+                    for name, *_ in points for axis in AXES}
+        self.srs = {(name, axis): vibration.StreamedSrs(self.step, self.srs_frequencies, SRS_Q)
+                    for name, *_ in points for axis in AXES}
+
+    def columns(self):
+        """The record's columns of the points' accelerations, with (name, axis)."""
+        return [((name, axis), f"rover.mount[{j}].{axis}")
+                for name, j, *_ in self.points for axis in AXES]
+
+    def add(self, col, mask):
+        """Add the rows ``mask`` of the record's columns ``col`` ({name: values})."""
+        for key, column in self.columns():
+            x = col[column][mask] / analysis.G0
+            self.psd[key].add(x)
+            self.srs[key].add(x)
+
+
 class RunStats:
     """What the summary (cosim.outputs.run_summary.summary) and the plots need of a run, gathered
     from its record chunk by chunk (:meth:`add`).
@@ -251,10 +300,12 @@ class RunStats:
         Window of the window means' peak [s].
     traces : bool
         Gather the plotted traces (``traces``: a Traces, else None: a run without plots).
+    mounts : list
+        The environment's points (Environment; ``environment``: None without them).
     """
 
     def __init__(self, columns, step, profile_start, vane_heights, n_max, peak_window,
-                 traces=True):
+                 traces=True, mounts=()):
         self.columns = list(columns)
         self.step = float(step)
         self.profile_start = float(profile_start)
@@ -274,6 +325,7 @@ class RunStats:
         self.max_sinkage = -math.inf
         self.deep_rows = 0
         self.traces = Traces(n_max) if traces else None
+        self.environment = Environment(list(mounts), step) if mounts else None
 
     def add(self, chunk):
         """Add rows of the record (a 2-D array in ``columns`` order)."""
@@ -313,6 +365,8 @@ class RunStats:
             if height is not None:
                 deep |= sinkage > height
         self.deep_rows += int(np.count_nonzero(deep))
+        if self.environment is not None:
+            self.environment.add(col, mask)
 
     def finish(self):
         """Close the plotted traces' last bin; returns self."""
