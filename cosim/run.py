@@ -43,8 +43,9 @@ from cosim import master  # noqa: E402
 from cosim.outputs import run_summary  # noqa: E402
 from cosim.outputs.staging import staged  # noqa: E402
 from cosim.outputs.time_series import TIMESERIES, check_space, check_timeseries  # noqa: E402
-from cosim.runs import (DEFAULT_OUT, RESERVED, default_folder, prepare, run_record,  # noqa: E402
-                        save, save_failure, streamed_record, timeseries_of)
+from cosim.runs import (DEFAULT_OUT, RESERVED, default_folder, parse_mount,  # noqa: E402
+                        prepare, run_record, save, save_failure, streamed_record,
+                        timeseries_of)
 from cosim.ssp.rover import load_case, simulate_case  # noqa: E402
 
 
@@ -158,20 +159,6 @@ def case_from_args(args):
     mounts = tuple(parse_mount(text) for text in args.mounts)
     return master.Case(**case, step=args.step, soil=args.soil, settings=settings,
                        mounts=master.check_mounts(mounts))
-
-
-def parse_mount(text):
-    """``NAME=X,Z`` -> (name, x [m], z [m])."""
-    name, sep, position = text.partition("=")
-    parts = position.split(",")
-    try:
-        if not sep or len(parts) != 2:
-            raise ValueError
-        x, z = (float(p) for p in parts)
-    except ValueError:
-        raise ValueError(f"--mount {text!r}: expected NAME=X,Z (metres in the chassis frame), "
-                         "e.g. payload=0.2,0.3") from None
-    return name, x, z
 
 
 def read_test_level(path):

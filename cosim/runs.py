@@ -75,6 +75,20 @@ def run_key(parameters, backend):
     return hashlib.sha256(text.encode()).hexdigest()
 
 
+def parse_mount(text):
+    """``NAME=X,Z`` -> (name, x [m], z [m])."""
+    name, sep, position = text.partition("=")
+    parts = position.split(",")
+    try:
+        if not sep or len(parts) != 2:
+            raise ValueError
+        x, z = (float(p) for p in parts)
+    except ValueError:
+        raise ValueError(f"--mount {text!r}: expected NAME=X,Z (metres in the chassis frame), "
+                         "e.g. payload=0.2,0.3") from None
+    return name, x, z
+
+
 def fmu_versions(backend, system=None):
     """{FMU name: {"sha256": of the FMU file, "source_sha256": of its sources}} of the
     FMUs a run uses: the built ones ("fmi"; cosim.build.source_hash is what decides a

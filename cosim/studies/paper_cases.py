@@ -28,7 +28,8 @@ if __package__ in (None, ""):
 from cosim import cli, master  # noqa: E402
 from cosim.outputs import run_summary  # noqa: E402
 from cosim.experiment.report import paper_value  # noqa: E402
-from cosim.runs import prepare, run_record, save, save_failure, streamed_record  # noqa: E402
+from cosim.runs import (parse_mount, prepare, run_record, save, save_failure,  # noqa: E402
+                        streamed_record)
 from cosim.outputs.staging import staged  # noqa: E402
 
 #: (surface, speed [m/h]) of the paper's cases, in its order.
@@ -37,12 +38,13 @@ CASES = (("flat", 200.0), ("obstacle_two_side", 200.0), ("obstacle_one_side", 20
          ("rough_mare", 200.0), ("rough_upland", 100.0), ("rough_upland", 200.0))
 
 
-def paper_cases(length=None, seed=1, step=None, cases=CASES):
-    """The master.Case of each (surface, speed) of ``cases``, checked (ValueError naming
-    the bad value) before any is run."""
+def paper_cases(length=None, seed=1, step=None, cases=CASES, mounts=()):
+    """The master.Case of each (surface, speed) of ``cases`` (with the mount points
+    ``mounts``, (name, x, z)), checked (ValueError naming the bad value) before any is
+    run."""
     out = []
     for surface, speed in cases:
-        case = master.Case(surface=surface, speed=speed, seed=seed)
+        case = master.Case(surface=surface, speed=speed, seed=seed, mounts=tuple(mounts))
         if length is not None:
             case.length = length
         if step is not None:
@@ -142,6 +144,27 @@ def lines_table(rows):
     return "\n".join(lines) + "\n"
 
 
+def environment_table(rows):
+    """Markdown table of the vibration environment of each run's mount points (summary.json
+    "environment"): per point and axis GRMS, the PSD's peak and the SRS's (Q = 10); empty
+    where the runs have no mount points."""
+    if not any(not isinstance(f, str) and f.get("environment") for _, _, f in rows):
+        return ""
+    lines = ["| surface | speed [m/h] | point | axis | GRMS [mg] | PSD peak [g2/Hz] at [Hz] | "
+             "SRS peak [g] at [Hz] |", "|---|---|---|---|---|---|---|"]
+    for surface, speed, figures in rows:
+        if isinstance(figures, str) or "points" not in (figures.get("environment") or {}):
+            continue
+        for name, point in figures["environment"]["points"].items():
+            for axis in ("az", "ax"):
+                e = point[axis]
+                lines.append(f"| {surface} | {speed:g} | {name} ({point['x_m']:g}, "
+                             f"{point['z_m']:g} m) | {axis} | {1e3 * e['grms_g']:.2f} | "
+                             f"{e['psd_peak_g2_per_hz']:.2g} at {e['psd_peak_hz']:.3g} | "
+                             f"{e['srs_peak_g']:.3f} at {e['srs_peak_hz']:.3g} |")
+    return "\n" + "\n".join(lines) + "\n"
+
+
 def _mg(value_g, spec):
     """A value in g as mg for the table; a dash where there is none (a rover that did
     not move has no terrain band)."""
@@ -158,10 +181,16 @@ def main(argv=None):
     parser.add_argument("--seed", type=cli.seed, default=1,
                         help=f"terrain seed, 0 to {cli.MAX_SEED} (default 1)")
     parser.add_argument("--step", type=float, default=None, help="communication step in s")
+    parser.add_argument("--mount", dest="mounts", action="append", default=[],
+                        metavar="NAME=X,Z",
+                        help="a mount point on the chassis for every case (as cosim/run.py "
+                             "--mount): the table then gives its and the centroid's "
+                             "vibration environment")
     args = parser.parse_args(argv)
     out = args.out
     try:
-        cases = paper_cases(args.length, args.seed, args.step)
+        cases = paper_cases(args.length, args.seed, args.step,
+                            mounts=[parse_mount(text) for text in args.mounts])
         cli.writable_folder(out)
         for case in cases:
             run_summary.check_run_folder(out / f"{case.surface}_{case.speed:g}")
@@ -185,7 +214,8 @@ def main(argv=None):
     except OSError as exc:
         print(f"error: {cli.describe_os_error(exc)}", file=sys.stderr)
         return 1
-    (out / "table.md").write_text(table(rows) + "\n" + lines_table(rows))
+    (out / "table.md").write_text(table(rows) + "\n" + lines_table(rows)
+                                  + environment_table(rows))
     print(f"table in {out / 'table.md'}")
     if code:
         return code
