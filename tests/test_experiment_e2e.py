@@ -5,6 +5,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from cosim import run
@@ -250,3 +251,38 @@ def test_a_bad_time_series_choice_is_a_spec_error(tmp_path, head, message):
     spec.write_text(SPEC.replace('name = "tiny"', f'name = "bad"\n{head}'))
     done = run_cli("plan", str(spec))
     assert done.returncode == 2 and message in done.stderr and done.stderr.count("\n") == 1
+
+
+def test_a_sweep_with_mount_points_reports_their_p95_50_environment(tmp_path):
+    """Issue 27: [experiment] mounts gives every run its environment (the key as
+    cosim/run.py's with --mount), and the report the P95/50 envelope of the PSDs and
+    SRSs over each group's seeds: 10^(mean + 1.645 std) of their logarithms."""
+    spec = tmp_path / "env.toml"
+    spec.write_text('[experiment]\nname = "env"\nbackend = "direct"\noutputs = "data"\n'
+                    'mounts = ["payload=0.2,0.3"]\n[fixed]\nsurface = "rough_mare"\n'
+                    'length = 1.0\nspeed = 800.0\n[factors]\nseed = [1, 2]\n')
+    out = tmp_path / "out"
+    done = run_cli("run", str(spec), "--out", str(out), "--workers", "2")
+    assert done.returncode == 0, done.stderr
+    folders = sorted((out / "runs").iterdir())
+    assert all((f / "psd.csv").is_file() and (f / "mounts.csv").is_file() for f in folders)
+    direct = run.main(["--surface", "rough_mare", "--length", "1", "--speed", "800",
+                       "--seed", "1", "--direct", "--outputs", "data", "--quiet",
+                       "--mount", "payload=0.2,0.3", "--out", str(tmp_path / "one")])
+    assert direct == 0
+    assert (tmp_path / "one" / "psd.csv").read_bytes() == \
+        next(f for f in folders if "seed1" in f.name).joinpath("psd.csv").read_bytes()
+    assert run.default_folder(run.master.Case(surface="rough_mare", length=1.0, speed=800.0,
+                                              seed=1, mounts=(("payload", 0.2, 0.3),)),
+                              "direct").name in {f.name for f in folders}
+    report = run_cli("report", str(out))
+    assert report.returncode == 0, report.stderr
+    (psd_path,) = (out / "report").glob("psd_p95_50_*.csv")
+    envelope = np.loadtxt(psd_path, delimiter=",", skiprows=1)
+    runs = np.stack([np.loadtxt(f / "psd.csv", delimiter=",", skiprows=1) for f in folders])
+    logs = np.log10(runs[:, 1:, 1:])
+    np.testing.assert_allclose(np.log10(envelope[1:, 1:]),
+                               logs.mean(axis=0) + 1.6449 * logs.std(axis=0, ddof=1),
+                               rtol=1e-8)
+    assert list((out / "report").glob("srs_p95_50_*.csv"))
+    assert "Maximum predicted environment (P95/50" in (out / "report" / "summary.md").read_text()

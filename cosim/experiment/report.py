@@ -272,10 +272,55 @@ def plot_metric(columns, found, metric, label, unit, path):
     return path
 
 
-def write_report(rows, folder):
+def environment_envelopes(columns, found, sweep, folder):
+    """The maximum predicted environment of each group of runs (issue 27): per frequency
+    the P95/50 envelope (cosim.vibration.p95_50: 95 % of the cases at 50 % confidence) of
+    the PSDs and SRSs of its done runs (their psd.csv and srs.csv, folders relative to
+    the sweep folder ``sweep``), for groups of at least 2 such runs.
+
+    Writes ``<kind>_p95_50_<group>.csv`` (kind psd or srs; the runs' columns, the group's
+    column values joined by "_") into ``folder``; returns (paths, markdown lines: per
+    group and column the envelope's peak)."""
+    from cosim import vibration
+
+    paths, lines = [], []
+    for group in found:
+        runs = [Path(sweep) / row["folder"] for row in group["done"]]
+        runs = [r for r in runs if (r / "psd.csv").is_file() and (r / "srs.csv").is_file()]
+        if len(runs) < 2:
+            continue
+        label = "_".join(str(v) for v in group["values"])
+        for kind, unit in (("psd", "g2/Hz"), ("srs", "g")):
+            header = (runs[0] / f"{kind}.csv").read_text().splitlines()[0]
+            tables = [np.loadtxt(r / f"{kind}.csv", delimiter=",", skiprows=1, ndmin=2)
+                      for r in runs]
+            if any(t.shape != tables[0].shape or not np.array_equal(t[:, 0], tables[0][:, 0])
+                   for t in tables):
+                raise ValueError(f"group {label}: the runs' {kind}.csv have other frequencies "
+                                 "or points: no envelope")
+            stack = np.stack(tables)
+            envelope = np.column_stack([tables[0][:, 0]] + [
+                vibration.p95_50(stack[:, :, j]) for j in range(1, stack.shape[2])])
+            path = folder / f"{kind}_p95_50_{label}.csv"
+            np.savetxt(path, envelope, delimiter=",", header=header, comments="", fmt="%.10g")
+            paths.append(path)
+            names = [n.strip('"').rsplit(" [", 1)[0] for n in header.split(",")[1:]]
+            for j, name in enumerate(names, start=1):
+                k = int(np.nanargmax(envelope[:, j]))
+                lines.append(f"| {label} | {len(runs)} | {kind} | {name} | "
+                             f"{envelope[k, j]:.3g} {unit} at {envelope[k, 0]:.3g} Hz |")
+    if lines:
+        lines = ["", "Maximum predicted environment (P95/50 over the seeds of each group):", "",
+                 "| group | runs | spectrum | point.axis | envelope's peak |",
+                 "|---|---|---|---|---|"] + lines
+    return paths, lines
+
+
+def write_report(rows, folder, sweep=None):
     """Write the report of the recorded runs into ``folder``; returns the paths:
     summary.csv (one line per group), summary.md, runs.csv (one line per run) and one
-    PNG per figure."""
+    PNG per figure; with the sweep folder ``sweep`` the P95/50 envelopes of the runs'
+    vibration environment where they have one (environment_envelopes)."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     if not rows:
@@ -290,4 +335,10 @@ def write_report(rows, folder):
         for metric, label, unit in REPORT_METRICS:
             paths.append(plot_metric(columns, found, metric, label, unit,
                                      folder / f"{metric}.png"))
+    if sweep is not None:
+        envelopes, lines = environment_envelopes(columns, found, sweep, folder)
+        paths += envelopes
+        if lines:
+            with open(folder / "summary.md", "a") as md:
+                md.write("\n".join(lines) + "\n")
     return paths

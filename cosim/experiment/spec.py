@@ -9,6 +9,8 @@ are the full factorial of the levels.
     backend = "fmi"               # "fmi" (the built FMUs, default) or "direct" (in-process)
     outputs = "all"               # per run: "all" (default), "data" (no plots), "summary"
     timeseries = "csv"            # the time series file: "csv" (default), "parquet", "both"
+    mounts = ["payload=0.2,0.3"]  # mount points of every run (cosim/run.py --mount): their
+                                  # environment, and the report's P95/50 envelope
     max_runs = 1000               # refuse a larger factorial (default 10000)
 
     [fixed]                       # values shared by every run
@@ -46,7 +48,7 @@ from cosim import cli, master
 from cosim.cli import MAX_SEED, check_speed
 from cosim.outputs.run_summary import OUTPUTS
 from cosim.outputs.time_series import TIMESERIES, check_timeseries
-from cosim.runs import RESERVED, Run, canonical, is_number, run_key
+from cosim.runs import RESERVED, Run, canonical, is_number, parse_mount, run_key
 
 CASE_FIELDS = ("surface", "speed", "length", "seed", "step", "soil")
 GROUP_INSTANCES = tuple(master.INSTANCES) + ("wheels",)
@@ -54,7 +56,8 @@ WHEEL_INSTANCES = tuple(f"wheel{i}" for i in master.WHEELS)
 BACKENDS = ("fmi", "direct")
 DEFAULT_MAX_RUNS = 10_000
 TABLES = ("experiment", "fixed", "factors")
-EXPERIMENT_KEYS = ("name", "description", "backend", "max_runs", "outputs", "timeseries")
+EXPERIMENT_KEYS = ("name", "description", "backend", "max_runs", "outputs", "timeseries",
+                   "mounts")
 _CASE_DEFAULTS = {f.name: f.default for f in dataclasses.fields(master.Case)
                   if f.name in CASE_FIELDS}
 
@@ -82,6 +85,7 @@ class Spec:
     text: str = ""
     outputs: str = "all"
     timeseries: str = "csv"
+    mounts: tuple = ()
 
     @property
     def n_runs(self):
@@ -93,7 +97,7 @@ class Spec:
         for levels in itertools.product(*(f.levels for f in self.factors)):
             values = dict(self.fixed)
             values.update(zip(names, levels))
-            parameters = run_parameters(values)
+            parameters = self._parameters(values)
             yield Run(parameters, self.backend, run_key(parameters, self.backend))
 
     def keys(self):
@@ -102,7 +106,7 @@ class Spec:
         for levels in itertools.product(*(f.levels for f in self.factors)):
             values = dict(self.fixed)
             values.update(zip(names, levels))
-            yield run_key(run_parameters(values), self.backend)
+            yield run_key(self._parameters(values), self.backend)
 
     def case_combinations(self):
         """The parameters of one run per combination of the levels of the factors that
@@ -115,7 +119,15 @@ class Spec:
         for levels in itertools.product(*(f.levels for f in varying)):
             values = dict(base)
             values.update(zip((f.name for f in varying), levels))
-            yield run_parameters(values)
+            yield self._parameters(values)
+
+    def _parameters(self, values):
+        """run_parameters of ``values``, with the spec's mount points where it has any (a
+        run without keeps the key it had before mounts existed, as cosim/run.py's)."""
+        parameters = run_parameters(values)
+        if self.mounts:
+            parameters["mounts"] = [list(m) for m in self.mounts]
+        return parameters
 
     def values_of(self, name):
         """Every value the spec gives ``name`` (fixed or levels); empty if it gives none."""
@@ -275,6 +287,13 @@ def parse(text, name="experiment", max_runs=None):
         check_timeseries(timeseries)
     except ValueError as exc:
         raise SpecError(f"[experiment] {exc}") from None
+    raw_mounts = head.get("mounts", [])
+    if not isinstance(raw_mounts, list) or not all(isinstance(m, str) for m in raw_mounts):
+        raise SpecError(f"[experiment] mounts {raw_mounts!r}: a list of \"NAME=X,Z\" strings")
+    try:
+        mounts = master.check_mounts([parse_mount(text) for text in raw_mounts])
+    except ValueError as exc:
+        raise SpecError(f"[experiment] mounts: {exc}".replace("--mount ", "")) from None
     limit = head.get("max_runs", DEFAULT_MAX_RUNS) if max_runs is None else max_runs
     if not isinstance(limit, int) or isinstance(limit, bool) or limit < 1:
         raise SpecError(f"max_runs {limit!r} is out of range: must be an integer >= 1")
@@ -299,7 +318,7 @@ def parse(text, name="experiment", max_runs=None):
     _check_overlap(list(fixed) + [f.name for f in factors])
     spec = Spec(name=check_name(head.get("name", name)), description=head.get("description", ""),
                 backend=backend, max_runs=limit, fixed=fixed, factors=tuple(factors),
-                text=text, outputs=outputs, timeseries=timeseries)
+                text=text, outputs=outputs, timeseries=timeseries, mounts=mounts)
     if spec.n_runs > limit:
         sizes = " x ".join(f"{len(f.levels)} {f.name}" for f in spec.factors)
         raise SpecError(f"the spec has {spec.n_runs} runs ({sizes}), more than the maximum "

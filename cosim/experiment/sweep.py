@@ -176,5 +176,5 @@ def write_report(out):
                          "into it first")
     with Index(out / INDEX_FILE) as index:
         rows = index.rows()
-    paths = report.write_report(rows, out / REPORT_DIR)
+    paths = report.write_report(rows, out / REPORT_DIR, sweep=out)
     return paths, (out / REPORT_DIR / "summary.md").read_text()
