@@ -228,3 +228,34 @@ def test_no_execution_tool_is_needed(name):
     refuses an FMU that says true; issue 26)."""
     md = read_model_description(str(ensure_fmu(name)))
     assert md.coSimulation.needsExecutionTool is False
+
+
+def test_a_state_got_again_into_the_same_pointer_is_the_new_state_and_leaks_nothing(fmu):
+    """FMI 2.0's fmi2GetFMUstate with *state not NULL (a state it returned before, as
+    PyFMI's error-controlled master passes it in every step): the call gives the state
+    now, and the one before is freed. pythonfmu made a new one each time and never freed
+    the old: WheelSoil's process grew by 122 MB per 1000 calls (issue 26)."""
+    import ctypes
+
+    name, path = fmu
+    inst = FmuInstance(path, name)
+    state = ctypes.c_void_p()
+    try:
+        inst.initialize(STATE_PARAMETERS[name])
+        state_run(inst, name, 0, 5)
+        inst.fmu.fmi2GetFMUstate(inst.fmu.component, ctypes.byref(state))
+        state_run(inst, name, 5, 10)
+        inst.fmu.fmi2GetFMUstate(inst.fmu.component, ctypes.byref(state))   # reused
+        reference = state_run(inst, name, 15, 10)
+        inst.fmu.setFMUstate(state)
+        assert state_run(inst, name, 15, 10) == reference
+
+        def resident():
+            return int(open("/proc/self/statm").read().split()[1]) * 4096
+        before = resident()
+        for _ in range(300):
+            inst.fmu.fmi2GetFMUstate(inst.fmu.component, ctypes.byref(state))
+        assert resident() - before < 8e6     # 300 leaked WheelSoil states: 37 MB
+        inst.fmu.fmi2FreeFMUstate(inst.fmu.component, ctypes.byref(state))
+    finally:
+        inst.close()

@@ -610,8 +610,21 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
                          const fmi2String value[])
     FORWARD(c, core.setString(s->core, vr, nvr, value))
 
-fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate* state)
-    FORWARD(c, core.getFMUstate(s->core, state))
+/* FMI 2.0 (fmi2GetFMUstate): a *state that is not NULL is a state this instance returned
+ * before, which the call may reuse. pythonfmu 0.7.0 always makes a new one, and the old
+ * one was never freed (about 125 kB of WheelSoil's per call: a host that saves its state
+ * in every step, as PyFMI's error-controlled master does, grew by 8 GB a minute). The
+ * shim frees it first. */
+fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate* state) {
+    BEGIN(c)
+    if (state && *state) {
+        fmi2Status freed = CORE(core.freeFMUstate(s->core, state));
+        if (freed > fmi2Warning) return freed;
+        *state = NULL;
+        s->worst = fmi2OK;
+    }
+    return CORE(core.getFMUstate(s->core, state));
+}
 
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state)
     FORWARD(c, core.setFMUstate(s->core, state))
