@@ -163,13 +163,28 @@ def test_a_bad_request_is_an_error_naming_it(wheel, unknowns, knowns, message):
     wheel.fmu.doStep(0.01, 0.01)   # the instance goes on
 
 
-def test_before_initialization_ends_the_call_is_an_error():
-    slave = Slave("WheelSoil", WHEEL_STATE)
+def test_in_initialization_mode_the_derivatives_are_those_of_the_initial_outputs():
+    """A host computes its coupling's Jacobian in initialization mode (PyFMI's Master
+    does: "Failed to get the directional derivatives while computing the global D
+    matrix" when they were only available after it): there they are the differences of
+    the outputs the setup gives for the inputs set; before enterInitializationMode the
+    call is an error that says so."""
+    before = FmuInstance(ensure_fmu("WheelSoil"), "before")
     try:
+        refs = before.refs(["force.z", "wheel.z"])
         with pytest.raises(FMICallException, match="status 3"):
-            slave.derivative(["force.z"], ["wheel.z"], [1.0])
-        assert any("available after fmi2ExitInitializationMode" in m
-                   for m in slave.instance.messages), slave.instance.messages
+            before.fmu.getDirectionalDerivative(refs[:1], refs[1:], [1.0])
+        assert any("available from fmi2EnterInitializationMode" in m for m in before.messages)
     finally:
+        before.close()
+    slave = Slave("WheelSoil", WHEEL_STATE)       # in initialization mode
+    try:
+        outputs = ["force.x", "force.z", "torque", "sinkage"]
+        for known in ("wheel.z", "ground.slope"):
+            ours = slave.derivative(outputs, [known], [1.0])
+            theirs = slave.difference(outputs, known, 1e-6 * (1.0 + abs(WHEEL_STATE[known])))
+            np.testing.assert_allclose(ours, theirs, rtol=1e-4, atol=1e-9, err_msg=known)
+        assert np.abs(ours).max() > 0.0
         slave.fmu.exitInitializationMode()
+    finally:
         slave.close()

@@ -541,7 +541,7 @@ fmi2Status fmi2Terminate(fmi2Component c) FORWARD(c, core.terminate(s->core))
 fmi2Status fmi2Reset(fmi2Component c) {
     BEGIN(c)
     if (s->fast) s->fast->flags[FAST_ENABLED] = 0;
-    s->directional = NULL; /* the model registers it again at fmi2ExitInitializationMode */
+    s->directional = NULL; /* the model registers it again at fmi2EnterInitializationMode */
     return CORE(core.reset(s->core));
 }
 
@@ -646,11 +646,11 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serialized[],
 /*
  * fmi2GetDirectionalDerivative: pythonfmu 0.7.0 has none, so the Python model registers
  * a function of its own (lunarDirectional, a ctypes callback, which takes the GIL itself)
- * during fmi2ExitInitializationMode, and this shim calls it with the call's arguments.
+ * during fmi2EnterInitializationMode, and this shim calls it with the call's arguments.
  * The model logs its messages through lunarFastLog while it runs, as in any forwarded
  * call; the status is the worst of the function's and those logged. Before the model has
- * registered it (initialization mode), or after fmi2Reset until it registers again, the
- * call is an fmi2Error that says so.
+ * registered it (before initialization mode), or after fmi2Reset until it registers
+ * again, the call is an fmi2Error that says so.
  */
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[],
                                         size_t nUnknown, const fmi2ValueReference vKnown_ref[],
@@ -659,7 +659,7 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
     BEGIN(c)
     if (!s->directional) {
         hostLog(s, fmi2Error, "logStatusError",
-                "fmi2GetDirectionalDerivative is available after fmi2ExitInitializationMode");
+                "fmi2GetDirectionalDerivative is available from fmi2EnterInitializationMode");
         return fmi2Error;
     }
     if ((nUnknown && (!vUnknown_ref || !dvUnknown)) || (nKnown && (!vKnown_ref || !dvKnown))) {

@@ -664,6 +664,7 @@ class LunarSlave(Fmi2Slave):
     def enter_initialization_mode(self):
         self._initializing = True
         self._stale = True
+        self._offer_directional()
         if self.in_fmi:
             remember_sources(self.resources)
             foreign = foreign_modules(self.resources,
@@ -712,7 +713,6 @@ class LunarSlave(Fmi2Slave):
         self._stale = False
         self._guard(self._initialize)
         self._attach()
-        self._offer_directional()
         self._push(self._all_reals)
         self._enable()
 
@@ -733,7 +733,9 @@ class LunarSlave(Fmi2Slave):
         communication point (FMI 2.0, fmi2GetDirectionalDerivative, section 2.1.9).
 
         J is the outputs' direct dependence on the inputs, the feedthrough of
-        :meth:`feedthrough` (the model description's dependencies): an output that
+        :meth:`feedthrough` (in initialization mode, of the setup the outputs then follow:
+        a host computes its coupling's Jacobian there, as PyFMI's Master does) (the model
+        description's dependencies): an output that
         depends on no input (a state, the value of the last step; every output of a
         model without feedthrough) has none, 0. Its entries are the model's own where
         :meth:`partials` gives them for every unknown; the rest is a central difference
@@ -776,9 +778,9 @@ class LunarSlave(Fmi2Slave):
         if self._failure is not None:
             raise ValueError(f"instance is in the error state since an earlier call: "
                              f"{self._failure}")
-        if not self._initialized:
-            raise ValueError("the directional derivatives are available after "
-                             "exitInitializationMode")
+        if not (self._initialized or self._initializing):
+            raise ValueError("the directional derivatives are available from "
+                             "enterInitializationMode")
         self._pull()
         if self._stale:
             self._refresh_outputs()
@@ -805,22 +807,24 @@ class LunarSlave(Fmi2Slave):
         base = [values[k] for k in knowns]
         e = min(self.DIFFERENCE_STEP * (1.0 + abs(u)) / abs(d)
                 for u, d in zip(base, direction) if d != 0.0)
+        evaluate = self._initialize if self._initializing else self.feedthrough
         ends = []
         try:
             for sign in (1.0, -1.0):
                 for k, u, d in zip(knowns, base, direction):
                     values[k] = u + sign * e * d
-                self.feedthrough()
+                evaluate()
                 ends.append([values[u] for u in unknowns])
         finally:  # the model at its inputs again, then every value as it was
             values.update(saved)
-            self.feedthrough()
+            evaluate()
             values.update(saved)
         return [(p - m) / (2.0 * e) for p, m in zip(*ends)]
 
     def _offer_directional(self):
-        """Register directional_derivative with the shim (fmi2GetDirectionalDerivative),
-        once per model; without a shim that offers it, the call stays an error."""
+        """Register directional_derivative with the shim (fmi2GetDirectionalDerivative) at
+        enterInitializationMode, once per model; without a shim that offers it, the call
+        stays an error."""
         if not self.in_fmi or self._directional is not None:
             return
         try:

@@ -403,10 +403,14 @@ class WheelSoil(LunarSlave):
         if trace.lost(x):
             if not self._trace_lost:
                 self._trace_lost = True
-                self.warn(f"the trace of the wheel ahead at wheel.x = {x:g} m is lost: it "
-                          f"is more than track.window = {self['track.window']:g} m ahead; "
-                          "its rut is read as virgin soil where lost (set track.window "
-                          "longer than the distance between the wheels)")
+                message = (f"the trace of the wheel ahead at wheel.x = {x:g} m is lost: it "
+                           f"is more than track.window = {self['track.window']:g} m ahead; "
+                           "its rut is read as virgin soil where lost (set track.window "
+                           "longer than the distance between the wheels)")
+                if self._initializing:  # the trace holds the set-down alone: an
+                    self.log(message)   # iterating host's guess (PyFMI's Master solves its
+                else:                   # loop here, and fails on a get's warning): fmi2OK
+                    self.warn(message)
             return 0.0, 0.0
         return trace.read(x)
 
