@@ -242,3 +242,14 @@ def test_a_runs_key_is_what_it_was():
                                                              "rover": {"flag": True}}}
     assert run_key(parameters, "fmi") == \
         "2b6b9ccecc8f6ff1ba4905917922ccdcbdced247cd5675ab2ffc0b1940550f61"
+
+
+def test_a_mount_points_parameter_is_set_by_the_specs_mounts():
+    with pytest.raises(SpecError, match=r"set by \[experiment\] mounts"):
+        parse('[experiment]\nname = "m"\n[fixed]\n"rover.mount[1].x" = 0.2\n'
+              '[factors]\nseed = [1]\n')
+    spec = parse('[experiment]\nname = "m"\nmounts = ["p=0.2,0.3"]\n[factors]\nseed = [1]\n')
+    assert spec.mounts == (("p", 0.2, 0.3),)
+    assert next(spec.runs()).parameters["mounts"] == [["p", 0.2, 0.3]]
+    with pytest.raises(SpecError, match="mount name 'centroid'"):
+        parse('[experiment]\nname = "m"\nmounts = ["centroid=0,0"]\n[factors]\nseed = [1]\n')

@@ -149,6 +149,9 @@ def split_name(name):
     instance, dot, variable = name.partition(".")
     if dot and variable and instance in GROUP_INSTANCES:
         field = RESERVED.get((instance, variable))
+        if field == "mount":
+            raise SpecError(f"{name!r} is set by [experiment] mounts: use mounts = "
+                            "[\"NAME=X,Z\"] instead")
         if field is not None:
             raise SpecError(f"{name!r} is set by the case field {field!r}: use {field!r} "
                             "instead")
