@@ -146,3 +146,16 @@ def test_another_host_gets_the_same_mount_record():
         np.testing.assert_array_equal(fmi[name], rows[:, j], err_msg=name)
     assert np.array_equal(fmi["mount[4].az"], fmi["chassis.az"])
     assert not np.array_equal(fmi["mount[1].ax"], fmi["mount[4].ax"])
+
+
+def test_a_window_shorter_than_one_psd_segment_says_so(tmp_path):
+    """0.1 m at 3600 m/h: a window of 0.1 s, under the PSD's 2 s segment: the summary
+    says there is no environment, and no spectra or their PNGs are written."""
+    done = run("--surface", "flat", "--length", "0.1", "--speed", "3600", "--quiet",
+               "--mount", "p=0,0.3", "--out", tmp_path / "out")
+    assert done.returncode == 0, done.stderr
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["environment"] == {"note": "the analysis window holds fewer samples than "
+                                              "one PSD segment (2 s): no environment"}
+    names = {p.name for p in (tmp_path / "out").iterdir()}
+    assert "mounts.csv" in names and not names & {"psd.csv", "srs.csv", "psd.png", "srs.png"}
