@@ -256,3 +256,20 @@ def test_a_wheel_ahead_beyond_the_window_is_logged_and_read_as_virgin_soil():
         assert len(lost) == 1 and "track.window = 0.05 m" in lost[0], inst.messages
     finally:
         inst.close()
+
+
+def test_a_lost_trace_in_initialization_mode_is_logged_at_fmi2ok():
+    """In initialization mode the trace holds the set-down alone, and a host that solves
+    its coupling by iterating (PyFMI's Master) tries wheel positions anywhere: a get of
+    such a guess logs the lost trace at fmi2OK, as PyFMI fails on a get's fmi2Warning
+    (issue 26); in stepping mode it stays a warning (the test above)."""
+    inst = FmuInstance(ensure_fmu("WheelSoil"), "lost_in_init", logging=True)
+    try:
+        inst.enter_initialization({})
+        inst.set({"wheel.x": -6.0, "wheel.z": 0.146})
+        assert inst.get(["rut.sinkage"]) == [0.0]
+        lost = [m for m in inst.messages if "is lost" in m]
+        assert len(lost) == 1 and lost[0].startswith("[ok] "), inst.messages
+        inst.exit_initialization()
+    finally:
+        inst.close()
