@@ -77,11 +77,11 @@ def amplitude_spectrum(x, dt):
     if not np.all(np.isfinite(x)):
         raise ValueError("signal contains NaN or infinite samples")
     w = hann_window(x.size)
-    spectrum = _one_sided(np.abs(np.fft.rfft(w * (x - x.mean()))) / w.sum(), x.size)
+    spectrum = one_sided(np.abs(np.fft.rfft(w * (x - x.mean()))) / w.sum(), x.size)
     return np.fft.rfftfreq(x.size, dt), spectrum
 
 
-def _one_sided(spectrum, n):
+def one_sided(spectrum, n):
     """Fold the rfft of n samples into one side: every bin doubled but DC and (n even)
     Nyquist."""
     spectrum[1:] *= 2.0
@@ -135,20 +135,90 @@ def window_means(t, x, step, window):
     """
     t = np.asarray(t, dtype=float)
     x = np.asarray(x, dtype=float)
-    ratio = window / step
-    n = int(round(ratio))
-    if not (step > 0 and n >= 1 and abs(ratio - n) <= 1e-9 * ratio):
+    n = window_samples(step, window)
+    if n is None:
         raise ValueError(f"window {window} s is not an integer multiple of the step "
                          f"{step} s")
-    # the first sample that ends a window: its time a multiple of W
-    cycles = t / window
-    ends = np.flatnonzero(np.abs(cycles - np.round(cycles)) <= 1e-6 * step / window)
-    if ends.size == 0:
+    first = first_in_window(t, step, window)
+    if first is None:
         return np.empty(0), np.empty(0)
-    first = ends[0] + 1
     count = (t.size - first) // n
     means = x[first:first + count * n].reshape(count, n).mean(axis=1)
     return t[first + n - 1:first + count * n:n], means
+
+
+def window_samples(step, window):
+    """Samples n = W / step of a window of window_means [1], or None where ``window`` is
+    not an integer multiple of ``step`` (to 1e-9) or ``step`` is not positive."""
+    ratio = window / step if step > 0 else 0.0
+    n = int(round(ratio))
+    return n if n >= 1 and abs(ratio - n) <= 1e-9 * ratio else None
+
+
+def first_in_window(t, step, window):
+    """Index of the first sample of the first window of window_means: the one after the
+    first sample whose time is a multiple of W (it ends a window), or None where no
+    sample of ``t`` [s] ends one."""
+    cycles = np.asarray(t, dtype=float) / window
+    ends = np.flatnonzero(np.abs(cycles - np.round(cycles)) <= 1e-6 * step / window)
+    return None if ends.size == 0 else int(ends[0]) + 1
+
+
+class HannSegments:
+    """Welch's periodograms of a signal whose samples come in pieces: the sum of
+    |rfft(w (s - mean s))|^2 over its segments s of ``n`` samples overlapping by half, w
+    the periodic Hann window (hann_window), in order, in a memory of n samples.
+
+    A segment is taken when the samples held fill it and more come (:meth:`add`), or at
+    :meth:`settle`; until one is taken every sample is held (:meth:`held`), so a signal
+    of at most n samples can still be analysed whole. The samples after the last whole
+    segment are not used.
+
+    Parameters
+    ----------
+    n : int
+        Samples of a segment [1], even, >= 4.
+
+    References
+    ----------
+    Welch, IEEE Trans. Audio Electroacoustics 15:70 (1967).
+    """
+
+    def __init__(self, n):
+        self.n = int(n)
+        self.window = hann_window(self.n)
+        self.power = np.zeros(self.n // 2 + 1)
+        self.segments = 0
+        self._buffer = np.empty(self.n)
+        self._count = 0
+
+    def add(self, x):
+        """Add samples ``x`` (1-D)."""
+        x = np.asarray(x, dtype=float)
+        while x.size:
+            if self._count == self.n:  # full, and more come: one segment
+                self._take()
+            room = min(x.size, self.n - self._count)
+            self._buffer[self._count:self._count + room] = x[:room]
+            self._count += room
+            x = x[room:]
+
+    def settle(self):
+        """Take the held samples as a segment where they fill one."""
+        if self._count == self.n:
+            self._take()
+
+    def held(self):
+        """The samples held, not yet in a segment (a view)."""
+        return self._buffer[:self._count]
+
+    def _take(self):
+        s = self._buffer
+        self.power += np.abs(np.fft.rfft(self.window * (s - s.mean()))) ** 2
+        self.segments += 1
+        half = self.n // 2
+        s[:half] = s[half:]
+        self._count = half
 
 
 def rms(x):
@@ -179,7 +249,7 @@ def band_rms(x, dt, f_low, f_high):
     """
     x = np.asarray(x, dtype=float)
     n = x.size
-    spectrum = _one_sided(np.abs(np.fft.rfft(x - x.mean())) ** 2 / (n * n), n)
+    spectrum = one_sided(np.abs(np.fft.rfft(x - x.mean())) ** 2 / (n * n), n)
     f = np.fft.rfftfreq(n, dt)
     return float(np.sqrt(spectrum[(f >= f_low) & (f <= f_high)].sum()))
 

@@ -170,10 +170,11 @@ def read_test_level(path):
         rows = [line.split(",") for line in path.read_text().splitlines() if line.strip()]
     except OSError as exc:
         raise ValueError(f"--test-level {path}: {cli.describe_os_error(exc)}") from None
-    try:
-        float(rows[0][0]) if rows else None
-    except ValueError:
-        rows = rows[1:]  # the header
+    if rows:
+        try:
+            float(rows[0][0])
+        except ValueError:  # a header line
+            rows = rows[1:]
     try:
         table = np.array([[float(a), float(b)] for a, b in rows])
     except ValueError:

@@ -156,6 +156,15 @@ def run_record(case, backend, system=None, parameter_set=None):
             "rerun": rerun_command(case, backend, system and system.path, parameter_set)}
 
 
+def with_mounts(parameters, mounts):
+    """``parameters`` (a run's, as its key hashes them) with its mount points
+    (master.Case.mounts) as "mounts", where it has any: a run without keeps the key it
+    had before mounts existed. Returns ``parameters``."""
+    if mounts:
+        parameters["mounts"] = [list(m) for m in mounts]
+    return parameters
+
+
 def default_folder(case, backend, system=None):
     """``results/<surface>-<speed>mh-seed<seed>-<key>``: the folder a sweep gives the
     same run (key: SHA-256 of the case and backend; an SSP's backend is its hash)."""
@@ -163,8 +172,7 @@ def default_folder(case, backend, system=None):
     parameters = {"surface": case.surface, "speed": case.speed, "length": case.length,
                   "seed": case.seed, "step": case.step, "soil": case.soil,
                   "settings": case.settings}
-    if case.mounts:  # (a run without keeps the key it had before mounts existed)
-        parameters["mounts"] = [list(m) for m in case.mounts]
+    with_mounts(parameters, case.mounts)
     if system is not None:
         backend = f"ssp:{file_sha256(system.path)}"
     return DEFAULT_OUT / Run(parameters, backend, run_key(parameters, backend)).folder_name
@@ -211,10 +219,9 @@ def save(result, folder, record=None, outputs="all", plotter=None, test_level=No
     returns the summary. With ``plotter`` (a cosim.outputs.plot_process.PlotProcess) the
     plots are drawn there."""
     figures = run_summary.summary(result, record, test_level)
-    stats = run_summary.run_stats(result)
-    if outputs != "summary" and stats.environment is not None and \
-            "note" not in figures["environment"]:
-        psd, psd_header, srs, srs_header = run_summary.environment_tables(stats)
+    environment = run_summary.run_stats(result).environment
+    if outputs != "summary" and environment is not None and environment.ready:
+        psd, psd_header, srs, srs_header = run_summary.environment_tables(environment)
         write_table(folder / "psd.csv", psd_header, psd)
         write_table(folder / "srs.csv", srs_header, srs)
     if outputs == "all" and plotter is not None:

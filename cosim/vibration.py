@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cosim.analysis import hann_window
+from cosim.analysis import HannSegments, one_sided
 
 #: Correlation of Hann-windowed segments overlapping by half (Harris 1978, Table 1:
 #: 16.7 %), for the degrees of freedom of Welch's estimate.
@@ -66,15 +66,26 @@ def welch_psd(x, dt, resolution):
                          f"shape {x.shape}")
     if not (dt > 0 and math.isfinite(dt)) or not (resolution > 0 and math.isfinite(resolution)):
         raise ValueError(f"sample interval {dt} s and resolution {resolution} Hz must be > 0")
-    segment = int(min(x.size, max(8, round(1.0 / (resolution * dt)))))
+    segment = min(x.size, segment_samples(dt, resolution))
     from scipy import signal
 
     f, psd = signal.welch(x, fs=1.0 / dt, window="hann", nperseg=segment,
                           noverlap=segment // 2, detrend="constant", scaling="density")
-    k = 1 + (x.size - segment) // (segment - segment // 2)
+    return f, psd, welch_info(dt, segment, 1 + (x.size - segment) // (segment - segment // 2))
+
+
+def segment_samples(dt, resolution):
+    """Samples of a Welch segment for the resolution ``resolution`` [Hz] at the sample
+    interval ``dt`` [s]: round(1 / (resolution dt)), at least 8."""
+    return int(max(8, round(1.0 / (resolution * dt))))
+
+
+def welch_info(dt, segment, k):
+    """welch_psd's ``info`` of ``k`` segments of ``segment`` samples: the resolution [Hz],
+    k, and the equivalent degrees of freedom 2K / (1 + 2 (1 - 1/K) rho^2)."""
     rho2 = HANN_HALF_OVERLAP_CORRELATION ** 2 if k > 1 else 0.0
-    dof = 2.0 * k / (1.0 + 2.0 * (1.0 - 1.0 / k) * rho2)
-    return f, psd, {"resolution_hz": 1.0 / (segment * dt), "segments": int(k), "dof": dof}
+    return {"resolution_hz": 1.0 / (segment * dt), "segments": int(k),
+            "dof": 2.0 * k / (1.0 + 2.0 * (1.0 - 1.0 / k) * rho2)}
 
 
 def grms(f, psd, f_low=0.0, f_high=math.inf):
@@ -202,7 +213,8 @@ class WelchPsd:
     """welch_psd of a signal whose samples come in pieces (:meth:`add`), in a memory that
     does not grow with its length: each whole segment is taken as it fills (Hann,
     overlapping by half, less its mean), and :meth:`result` gives what welch_psd gives
-    for all the samples at once (the same segments; equal to rounding).
+    for all the samples at once (the same segments, cosim.analysis.HannSegments; equal
+    to rounding).
 
     Parameters
     ----------
@@ -214,38 +226,26 @@ class WelchPsd:
 
     def __init__(self, dt, resolution):
         self.dt = float(dt)
-        self.segment = int(max(8, round(1.0 / (resolution * dt))))
-        self._window = hann_window(self.segment)  # scipy's get_window("hann"), bit for bit
-        self._held = np.empty(0)
-        self._power = np.zeros(self.segment // 2 + 1)
-        self.segments = 0
+        self.segment = segment_samples(dt, resolution)
+        self._segments = HannSegments(self.segment)
 
     def add(self, x):
         """Add samples ``x`` [g]."""
-        held = np.concatenate([self._held, np.asarray(x, dtype=float)])
-        n, step = self.segment, self.segment - self.segment // 2
-        start = 0
-        while start + n <= held.size:
-            s = held[start:start + n]
-            self._power += np.abs(np.fft.rfft(self._window * (s - s.mean()))) ** 2
-            self.segments += 1
-            start += step
-        self._held = held[start:]
+        self._segments.add(x)
+
+    @property
+    def ready(self):
+        """True once a whole segment has come (:meth:`result` has a PSD to give)."""
+        self._segments.settle()
+        return self._segments.segments > 0
 
     def result(self):
         """(f [Hz], PSD [g^2/Hz], info) as welch_psd; ValueError before a whole segment."""
-        if self.segments == 0:
+        if not self.ready:
             raise ValueError(f"fewer samples than one segment of {self.segment}: no PSD")
-        n = self.segment
-        psd = self._power / self.segments / (np.sum(self._window ** 2) / self.dt)
-        psd[1:] *= 2.0
-        if n % 2 == 0:
-            psd[-1] /= 2.0
-        k = self.segments
-        rho2 = HANN_HALF_OVERLAP_CORRELATION ** 2 if k > 1 else 0.0
-        return (np.fft.rfftfreq(n, self.dt), psd,
-                {"resolution_hz": 1.0 / (n * self.dt), "segments": k,
-                 "dof": 2.0 * k / (1.0 + 2.0 * (1.0 - 1.0 / k) * rho2)})
+        k, w = self._segments.segments, self._segments.window
+        psd = one_sided(self._segments.power / k / (np.sum(w ** 2) / self.dt), self.segment)
+        return np.fft.rfftfreq(self.segment, self.dt), psd, welch_info(self.dt, self.segment, k)
 
 
 #: The compiled oscillators of StreamedSrs, built in place by cosim.build.build_master.

@@ -48,7 +48,8 @@ from cosim import cli, master
 from cosim.cli import MAX_SEED, check_speed
 from cosim.outputs.run_summary import OUTPUTS
 from cosim.outputs.time_series import TIMESERIES, check_timeseries
-from cosim.runs import RESERVED, Run, canonical, is_number, parse_mount, run_key
+from cosim.runs import (RESERVED, Run, canonical, is_number, parse_mount, run_key,
+                        with_mounts)
 
 CASE_FIELDS = ("surface", "speed", "length", "seed", "step", "soil")
 GROUP_INSTANCES = tuple(master.INSTANCES) + ("wheels",)
@@ -122,12 +123,9 @@ class Spec:
             yield self._parameters(values)
 
     def _parameters(self, values):
-        """run_parameters of ``values``, with the spec's mount points where it has any (a
-        run without keeps the key it had before mounts existed, as cosim/run.py's)."""
-        parameters = run_parameters(values)
-        if self.mounts:
-            parameters["mounts"] = [list(m) for m in self.mounts]
-        return parameters
+        """run_parameters of ``values``, with the spec's mount points (runs.with_mounts,
+        as cosim/run.py's)."""
+        return with_mounts(run_parameters(values), self.mounts)
 
     def values_of(self, name):
         """Every value the spec gives ``name`` (fixed or levels); empty if it gives none."""

@@ -181,7 +181,7 @@ def write_plots(result, figures, folder, names=PLOTS, blanks=None):
                "profile.png": profile, "forces.png": forces,
                "psd.png": environment("psd"), "srs.png": environment("srs")}
     wanted = [name for name in PLOTS if name in names]
-    if getattr(run, "environment", None) is not None:  # each group draws its companion
+    if run.environment is not None:  # each group draws its companion
         wanted += [ENVIRONMENT_PLOTS[name] for name in wanted if name in ENVIRONMENT_PLOTS]
     return [_save(drawers[name](), folder / name) for name in wanted]
 
@@ -205,13 +205,12 @@ def _environment_curves(stats):
     """{"psd": [(label, f, psd)], "srs": [(label, f, srs)]} of the mount points (g^2/Hz;
     g), or None: no environment, or a window shorter than one PSD segment."""
     env = stats.environment
-    if env is None or next(iter(env.psd.values())).segments == 0:
+    if env is None or not env.ready:
         return None
-    keys = [(name, axis) for name, *_ in env.points for axis in ("az", "ax")]
     return {"psd": [(f"{name}.{axis}", *env.psd[(name, axis)].result()[:2])
-                    for name, axis in keys],
+                    for name, axis in env.keys],
             "srs": [(f"{name}.{axis}", env.srs_frequencies, env.srs[(name, axis)].peak)
-                    for name, axis in keys]}
+                    for name, axis in env.keys]}
 
 
 class PlotRecord:

@@ -23,7 +23,7 @@ import numpy as np
 from cosim import analysis
 from cosim.outputs import PLOTS
 from cosim.outputs.staging import check_name, check_own_folder
-from cosim.outputs.stats import RECORD_CHUNK, SRS_Q, RunStats
+from cosim.outputs.stats import AXES, RECORD_CHUNK, SRS_Q, RunStats
 
 WHEELS = (1, 2, 3)
 
@@ -251,15 +251,15 @@ def environment_figures(stats, test_level=None):
     env = stats.environment
     if env is None:
         return None
-    first = next(iter(env.psd.values()))
-    if first.segments == 0:
+    if not env.ready:
+        segment = next(iter(env.psd.values())).segment
         return {"note": f"the analysis window holds fewer samples than one PSD segment "
-                        f"({first.segment * env.step:g} s): no environment"}
+                        f"({segment * env.step:g} s): no environment"}
     out = {"points": {}}
     worst = None
     for name, _, x, z in env.points:
         point = {"x_m": x, "z_m": z}
-        for axis in ("az", "ax"):
+        for axis in AXES:
             f, psd, info = env.psd[(name, axis)].result()
             k = 1 + int(np.argmax(psd[1:]))
             srs = env.srs[(name, axis)].peak
@@ -290,11 +290,11 @@ def environment_figures(stats, test_level=None):
     return out
 
 
-def environment_tables(stats):
-    """(psd rows, psd header, srs rows, srs header) of psd.csv and srs.csv: frequency
-    first, then NAME.az and NAME.ax of each point (g^2/Hz; g)."""
-    env = stats.environment
-    keys = [(name, axis) for name, *_ in env.points for axis in ("az", "ax")]
+def environment_tables(env):
+    """(psd rows, psd header, srs rows, srs header) of psd.csv and srs.csv of a run's
+    environment ``env`` (cosim.outputs.stats.Environment, ready): frequency first, then
+    NAME.az and NAME.ax of each point (g^2/Hz; g)."""
+    keys = env.keys
     f = env.psd[keys[0]].result()[0]
     psd = np.column_stack([f] + [env.psd[k].result()[1] for k in keys])
     srs = np.column_stack([env.srs_frequencies] + [env.srs[k].peak for k in keys])

@@ -20,12 +20,13 @@ import math
 
 import numpy as np
 
-from cosim import analysis
+from cosim import analysis, vibration
 
 WHEELS = (1, 2, 3)
 #: Rows of the record a run holds at once: the master hands its record over in chunks
-#: of this many rows (cosim.master; 8192 lines of 130 values: 8.5 MB), and RunStats.of
-#: adds a kept record in the same chunks, so that its figures are the same bit for bit.
+#: of this many rows (cosim.master; 8192 lines of 130 values: 8.5 MB), and
+#: cosim.outputs.run_summary.run_stats adds a kept record in the same chunks, so that
+#: its figures are the same bit for bit.
 RECORD_CHUNK = 8192
 #: Samples of the longest spectrum taken whole, and of Welch's segments beyond it
 #: (2^20: 2621 s at 2.5 ms, a resolution of 0.38 mHz; 8 MB per signal).
@@ -80,62 +81,43 @@ class Spectrum:
     def __init__(self, dt, segment=None):
         self.dt = float(dt)
         self.segment = int(SPECTRUM_SEGMENT if segment is None else segment)
-        self._buffer = np.empty(self.segment)
-        self._held = 0
-        self._power = None  # sum of the segments' |rfft|^2
-        self.segments = 0
-        self.samples = 0
+        self._segments = analysis.HannSegments(self.segment)
 
     def add(self, x):
         """Add samples ``x`` [unit of the signal] (1-D)."""
-        x = np.asarray(x, dtype=float)
-        self.samples += x.size
-        while x.size:
-            if self._held == self.segment:  # full, and more come: one Welch segment
-                self._take_segment()
-            room = min(x.size, self.segment - self._held)
-            self._buffer[self._held:self._held + room] = x[:room]
-            self._held += room
-            x = x[room:]
+        self._segments.add(x)
 
-    def _take_segment(self):
-        s = self._buffer
-        power = np.abs(np.fft.rfft(analysis.hann_window(s.size) * (s - s.mean()))) ** 2
-        self._power = power if self._power is None else self._power + power
-        self.segments += 1
-        half = self.segment // 2
-        s[:half] = s[half:]
-        self._held = half
+    @property
+    def segments(self):
+        """Welch segments taken (0: the spectrum is of the whole signal)."""
+        return self._segments.segments
 
     @property
     def whole(self):
         """True while the spectrum is of all the samples (no Welch segment taken)."""
         return self.segments == 0
 
-    def _settle(self):
-        """Take the last segment where it is whole (Welch)."""
-        if not self.whole and self._held == self.segment:
-            self._take_segment()
+    def _mean_power(self):
+        """The segments' mean |rfft|^2, the last whole segment taken (Welch)."""
+        self._segments.settle()
+        return self._segments.power / self.segments
 
     def amplitude(self):
         """(frequencies [Hz], amplitude [unit of the signal]), as
         analysis.amplitude_spectrum."""
-        self._settle()
         if self.whole:
-            return analysis.amplitude_spectrum(self._buffer[:self._held], self.dt)
-        w = analysis.hann_window(self.segment)
-        amp = analysis._one_sided(np.sqrt(self._power / self.segments) / w.sum(),
-                                  self.segment)
+            return analysis.amplitude_spectrum(self._segments.held(), self.dt)
+        w = self._segments.window
+        amp = analysis.one_sided(np.sqrt(self._mean_power()) / w.sum(), self.segment)
         return np.fft.rfftfreq(self.segment, self.dt), amp
 
     def band_rms(self, f_low, f_high):
         """RMS between ``f_low`` and ``f_high`` [Hz] [unit of the signal], as
         analysis.band_rms."""
-        self._settle()
         if self.whole:
-            return analysis.band_rms(self._buffer[:self._held], self.dt, f_low, f_high)
-        w = analysis.hann_window(self.segment)
-        power = analysis._one_sided(self._power / self.segments, self.segment)
+            return analysis.band_rms(self._segments.held(), self.dt, f_low, f_high)
+        w = self._segments.window
+        power = analysis.one_sided(self._mean_power(), self.segment)
         power /= self.segment * np.sum(w * w)
         f = np.fft.rfftfreq(self.segment, self.dt)
         return float(np.sqrt(power[(f >= f_low) & (f <= f_high)].sum()))
@@ -147,26 +129,22 @@ class WindowMeans:
 
     def __init__(self, step, window):
         self.step, self.window = float(step), float(window)
-        ratio = window / step
-        self.n = int(round(ratio))
-        self.valid = step > 0 and self.n >= 1 and abs(ratio - self.n) <= 1e-9 * ratio
+        self.n = analysis.window_samples(self.step, self.window)
         self._started = False
         self._carry = np.empty(0)
         self.peak = None
 
     def add(self, t, x):
         """Add samples ``x`` at times ``t`` [s]."""
-        if not self.valid:
+        if self.n is None:
             return
         x = np.asarray(x, dtype=float)
         if not self._started:
-            cycles = np.asarray(t, dtype=float) / self.window
-            ends = np.flatnonzero(np.abs(cycles - np.round(cycles))
-                                  <= 1e-6 * self.step / self.window)
-            if ends.size == 0:
+            first = analysis.first_in_window(t, self.step, self.window)
+            if first is None:
                 return
             self._started = True
-            x = x[ends[0] + 1:]
+            x = x[first:]
         x = np.concatenate([self._carry, x])
         count = x.size // self.n
         if count:
@@ -256,16 +234,21 @@ class Environment:
     """
 
     def __init__(self, points, step):
-        from cosim import vibration  # scipy: only for a run that reports an environment
-
         self.points = points
         self.step = float(step)
         self.srs_frequencies = vibration.srs_frequencies(SRS_LOWEST,
                                                          SRS_HIGHEST_PER_RATE / self.step)
-        self.psd = {(name, axis): vibration.WelchPsd(self.step, PSD_RESOLUTION)
-                    for name, *_ in points for axis in AXES}
-        self.srs = {(name, axis): vibration.StreamedSrs(self.step, self.srs_frequencies, SRS_Q)
-                    for name, *_ in points for axis in AXES}
+        #: (point name, axis) of each spectrum, the points in order, az before ax
+        self.keys = [(name, axis) for name, *_ in points for axis in AXES]
+        self.psd = {key: vibration.WelchPsd(self.step, PSD_RESOLUTION) for key in self.keys}
+        self.srs = {key: vibration.StreamedSrs(self.step, self.srs_frequencies, SRS_Q)
+                    for key in self.keys}
+
+    @property
+    def ready(self):
+        """True where the window has given every PSD a whole segment (else the run has no
+        environment to report)."""
+        return next(iter(self.psd.values())).ready
 
     def columns(self):
         """The record's columns of the points' accelerations, with (name, axis)."""
@@ -382,13 +365,3 @@ class RunStats:
     def rms_az(self):
         """RMS of the centroid acceleration over the analysis window [m/s^2]."""
         return math.sqrt(self._sum_az2 / self.window_rows)
-
-    @classmethod
-    def of(cls, columns, data, **kwargs):
-        """The RunStats of a whole record ``data`` (rows x columns), added in the chunks
-        of RECORD_CHUNK rows the master streams (so the figures are the same bit for
-        bit); ``kwargs``: the other arguments of RunStats."""
-        stats = cls(columns, **kwargs)
-        for start in range(0, len(data), RECORD_CHUNK):
-            stats.add(data[start:start + RECORD_CHUNK])
-        return stats.finish()
