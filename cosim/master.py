@@ -105,10 +105,10 @@ WHEEL_GOT = WHEEL_RECORD + tuple(name for name in WHEEL_ORIGIN + WHEEL_TRACK
                                  if name not in WHEEL_RECORD)
 ROVER_QUERY = tuple(f"query[{i}].x" for i in WHEELS)
 ROVER_WHEEL = tuple(f"wheel[{i}].{s}" for i in WHEELS for s in WHEEL_STATE)
-#: RoverPlanar's mount points (rover_planar.mounts.MOUNTS): a run names at most
-#: USER_MOUNTS of them (Case.mounts, in mount[1] ...), and the last one is the centroid
-#: (mount[MOUNT_SLOTS] at the chassis centre of mass), named CENTROID.
-MOUNT_SLOTS = 4
+#: RoverPlanar's mount points (rover_planar.mounts.MOUNTS, read from its source): a run
+#: names at most USER_MOUNTS of them (Case.mounts, in mount[1] ...), and the last one is
+#: the centroid (mount[MOUNT_SLOTS] at the chassis centre of mass), named CENTROID.
+MOUNT_SLOTS = source_attribute("rover_planar.mounts", "MOUNTS")
 USER_MOUNTS = MOUNT_SLOTS - 1
 CENTROID = "centroid"
 ROVER_MOUNTS = tuple(f"mount[{j}].{axis}" for j in range(1, MOUNT_SLOTS + 1)

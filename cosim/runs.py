@@ -27,6 +27,7 @@ RESERVED = {("terrain", "surface"): "surface", ("terrain", "seed"): "seed",
             **{("rover", f"mount[{j}].{axis}"): "mount"
                for j in range(1, master.MOUNT_SLOTS + 1) for axis in ("x", "z")}}
 
+
 @dataclass(frozen=True)
 class Run:
     """One run of an experiment.
@@ -240,5 +241,3 @@ def save_failure(result, folder, record, error):
     went into ``folder`` as it ran)."""
     run_summary.write_summary(run_summary.failure_summary(result, record, str(error)),
                               folder / "summary.json")
-
-

@@ -122,7 +122,7 @@ class CaseRunner:
             raise
         try:
             return runs.save(result, Path(folder), runs.run_record(case, self.backend),
-                            self.outputs)
+                             self.outputs)
         except run_summary.NoAnalysisWindow as exc:  # kept as a failed run, its record with it
             runs.save_failure(result, Path(folder), runs.run_record(case, self.backend), exc)
             raise

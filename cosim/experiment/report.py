@@ -282,6 +282,7 @@ def environment_envelopes(columns, found, sweep, folder):
     column values joined by "_") into ``folder``; returns (paths, markdown lines: per
     group and column the envelope's peak)."""
     from cosim import vibration
+    from cosim.outputs.time_series import write_table
 
     paths, lines = [], []
     for group in found:
@@ -302,7 +303,7 @@ def environment_envelopes(columns, found, sweep, folder):
             envelope = np.column_stack([tables[0][:, 0]] + [
                 vibration.p95_50(stack[:, :, j]) for j in range(1, stack.shape[2])])
             path = folder / f"{kind}_p95_50_{label}.csv"
-            np.savetxt(path, envelope, delimiter=",", header=header, comments="", fmt="%.10g")
+            write_table(path, header, envelope)
             paths.append(path)
             names = [n.strip('"').rsplit(" [", 1)[0] for n in header.split(",")[1:]]
             for j, name in enumerate(names, start=1):

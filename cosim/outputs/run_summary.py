@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cosim import analysis
+from cosim import analysis, vibration
 from cosim.outputs import PLOTS
 from cosim.outputs.staging import check_name, check_own_folder
 from cosim.outputs.stats import AXES, RECORD_CHUNK, SRS_Q, RunStats
@@ -246,8 +246,6 @@ def environment_figures(stats, test_level=None):
     and SRS's peaks; how the PSD and SRS were taken; with ``test_level`` ((frequencies
     [Hz], levels [g^2/Hz]), a test's breakpoints) each PSD's margin below it per octave
     band and the worst of them (cosim.vibration.octave_margins)."""
-    from cosim import vibration
-
     env = stats.environment
     if env is None:
         return None

@@ -40,6 +40,8 @@ def check_name(folder):
                          f"bytes long: at most {MAX_NAME} (the run's staging files add "
                          "their suffixes to it)")
     return folder
+
+
 #: Lock files this process holds (a process may take its own flock again through another
 #: descriptor on some file systems: remove_stale never touches these).
 _OWN = set()

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+
 def column_units(columns):
     """{column: unit} of recorded columns (``time`` and ``<instance>.<variable>``): the
     unit of each variable in its FMU's model description (the built FMUs)."""
@@ -44,12 +45,8 @@ def csv_header(columns, units=None):
 #: The compiled row formatter of write_table (cosim/csv_rows.c), built in place by
 #: cosim.build.build_master.
 CSV_LIBRARY = Path(__file__).with_name("csv_rows.so")
-
-
 #: Rows formatted per call of the compiled formatter (a buffer of 1.8 MB at 99 columns).
 CSV_CHUNK = 1024
-
-
 #: Buffer bytes per value: the longest '%.10g' text of a double, "-1.234567891e-308"
 #: (17 characters), and its separator.
 CSV_VALUE_BYTES = 18

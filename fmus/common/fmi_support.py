@@ -455,6 +455,16 @@ class LunarSlave(Fmi2Slave):
         return (Path(self.resources).parent / "binaries" / platform
                 / f"{type(self).__name__}{suffix}")
 
+    def _shim_functions(self, *names):
+        """The functions ``names`` of the status shim that loaded this model
+        (_shim_path), or None where it has not got them (another binary, a copy of the
+        model loaded from elsewhere)."""
+        try:
+            shim = ctypes.CDLL(str(self._shim_path()))
+            return [getattr(shim, name) for name in names]
+        except (OSError, AttributeError, KeyError, TypeError):
+            return None
+
     def _kinds(self, inputs):
         """What the shim may do with each value reference (KIND_* bits), as bytes;
         ``inputs``: the inputs' value references."""
@@ -468,11 +478,10 @@ class LunarSlave(Fmi2Slave):
         elsewhere, FAST_SWITCH "0") the model goes on without one."""
         if not self.in_fmi or self._mirror is not None or os.environ.get(FAST_SWITCH) == "0":
             return
-        try:
-            shim = ctypes.CDLL(str(self._shim_path()))
-            attach, shim_log, native = shim.lunarFastAttach, shim.lunarFastLog, shim.lunarFastNative
-        except (OSError, AttributeError, KeyError, TypeError):
+        functions = self._shim_functions("lunarFastAttach", "lunarFastLog", "lunarFastNative")
+        if functions is None:
             return
+        attach, shim_log, native = functions
         n = len(self._names_by_ref)
         inputs = sorted(map(self._names_by_ref.index, self._inputs))
         values, flags = ctypes.POINTER(ctypes.c_double)(), ctypes.POINTER(ctypes.c_int)()
@@ -827,10 +836,10 @@ class LunarSlave(Fmi2Slave):
         stays an error."""
         if not self.in_fmi or self._directional is not None:
             return
-        try:
-            register = ctypes.CDLL(str(self._shim_path())).lunarDirectional
-        except (OSError, AttributeError):
+        functions = self._shim_functions("lunarDirectional")
+        if functions is None:
             return
+        (register,) = functions
         register.argtypes, register.restype = (DIRECTIONAL,), ctypes.c_int
         callback = DIRECTIONAL(self._directional_call)
         if register(callback):

@@ -621,8 +621,8 @@ fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate* state) {
         fmi2Status freed = CORE(core.freeFMUstate(s->core, state));
         if (freed > fmi2Warning) return freed;
         *state = NULL;
-        s->worst = fmi2OK;
     }
+    /* (the status so far stays in s->worst: a warning of the free is the call's too) */
     return CORE(core.getFMUstate(s->core, state));
 }
 
