@@ -161,18 +161,37 @@ def describe_os_error(exc):
 _RAISING = False
 
 
+class CommandInterrupted(KeyboardInterrupt):
+    """SIGINT or SIGTERM, raised by :func:`raise_interrupt` where the command is.
+
+    A subclass, not KeyboardInterrupt itself: CPython (3.8 to 3.13 at least) notes "an
+    unhandled KeyboardInterrupt" whenever a KeyboardInterrupt leaves code that C run
+    through ``PyRun_String`` (as some compiled extension modules do while they import),
+    and a process started with ``python -m`` then ends by SIGINT (status -2, or 130 from
+    a shell) even though the command caught the exception, reported it and exited 130:
+    seen in CI when a SIGTERM reached ``python -m cosim.terrain`` while it imported
+    scipy. The check (pythonrun.c, run_eval_code_obj; main.c, Py_RunMain) compares the
+    exact type, so a subclass is caught by every ``except KeyboardInterrupt`` and leaves
+    the exit status to the command."""
+
+
+def raise_interrupt(signum, frame):
+    """Signal handler: raise :class:`CommandInterrupted` where the command is."""
+    raise CommandInterrupted
+
+
 def quiet_interrupts(on_exit=None):
     """From here on, SIGINT and SIGTERM end the command with one line and exit status
     EXIT_INTERRUPTED, from its first instructions (issue 25: a Ctrl-C in the first 0.3 s,
     while the modules import, gave a traceback, SIGTERM status 143). Until the command's
     main calls :func:`interrupts_raise` nothing has been written, and the process ends at
     once (os._exit, after ``on_exit()``, e.g. ending a helper process it started); after
-    it, the signal raises KeyboardInterrupt where the command is, for it to unwind (files
+    it, the signal raises CommandInterrupted (a KeyboardInterrupt) where the command is, for it to unwind (files
     written whole: staging.whole_file) and report. Install it only where the command runs
     as __main__ (a process that imports the command keeps its own handlers)."""
     def handler(signum, frame):
         if _RAISING:
-            raise KeyboardInterrupt
+            raise_interrupt(signum, frame)
         print("interrupted before the command began: nothing was written", file=sys.stderr)
         if on_exit is not None:
             on_exit()

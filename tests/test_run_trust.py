@@ -1,6 +1,7 @@
 """Results a user can trust (issue 15): every run says what it ran, never mixes with
 another, fails cleanly."""
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -471,7 +472,8 @@ def test_csv_header_gives_every_unit(tmp_path):
 
 @pytest.mark.parametrize("command", [
     ["cosim/run.py", "--surface", "flat", "--length", "0.3"],
-    ["-m", "cosim.terrain", "--surface", "flat"],
+    # a long section, so that 0.3 s falls in the imports or the work, not the exit
+    ["-m", "cosim.terrain", "--surface", "rough_mare", "--length", "2000"],
     ["-m", "cosim.lunar_terrain", "--size", "20", "--resolution", "0.02"],
 ], ids=["run", "terrain", "lunar_terrain"])
 @pytest.mark.parametrize("signum", ["SIGINT", "SIGTERM"])
@@ -488,6 +490,28 @@ def test_a_signal_while_the_command_starts_is_one_line_and_130(command, signum, 
     assert proc.returncode == 130, err[-2000:]
     assert "Traceback" not in err and err.strip().splitlines()[-1].startswith("interrupted")
     assert not [p for p in tmp_path.rglob("*") if ".partial" in p.name]
+
+
+@pytest.mark.parametrize("signum", ["SIGINT", "SIGTERM"])
+def test_a_caught_interrupt_leaves_the_exit_status_to_the_command(signum, tmp_path):
+    """CI of issue 25: a SIGTERM reached `python -m cosim.terrain` while a compiled
+    module ran Python code through PyRun_String (scipy importing); the command caught the
+    KeyboardInterrupt, said "interrupted" and returned 130, and CPython still ended the
+    process by SIGINT (-2), as it does after an unhandled KeyboardInterrupt. The same
+    path, made deterministic: the signal arrives inside PyRun_SimpleString."""
+    (tmp_path / "interrupted_inside_c.py").write_text(
+        "import ctypes, sys\n"
+        "from cosim import cli\n"
+        "cli.quiet_interrupts()\n"
+        "cli.interrupts_raise()\n"
+        "ctypes.pythonapi.PyRun_SimpleString(\n"
+        f"    b'import os, signal; os.kill(os.getpid(), signal.{signum})')\n"
+        "sys.exit(cli.files_interrupted())\n")
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(tmp_path), str(ROOT)])}
+    proc = subprocess.run([sys.executable, "-m", "interrupted_inside_c"], cwd=tmp_path,
+                          env=env, capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 130, proc.stderr
+    assert "interrupted" in proc.stderr.splitlines()[-1]
 
 
 def test_rigid_reference_names_an_output_folder_it_cannot_write(tmp_path):

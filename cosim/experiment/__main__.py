@@ -158,15 +158,11 @@ def _command_report(args):
     return 0
 
 
-def _interrupt(signum, frame):
-    raise KeyboardInterrupt
-
-
 def main(argv=None):
     args = build_parser().parse_args(argv)
     cli.interrupts_raise()
-    signal.signal(signal.SIGINT, signal.default_int_handler)
-    signal.signal(signal.SIGTERM, _interrupt)  # a batch system's stop: end as on Ctrl-C
+    signal.signal(signal.SIGINT, cli.raise_interrupt)
+    signal.signal(signal.SIGTERM, cli.raise_interrupt)  # a batch system's stop: as Ctrl-C
     commands = {"run": _command_run, "plan": _command_plan, "report": _command_report}
     try:
         return commands[args.command](args)
