@@ -10,6 +10,7 @@ import math
 import os
 import signal
 import sys
+import tempfile
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -129,9 +130,10 @@ def writable_folder(path):
                          "folder")
     try:
         path.mkdir(parents=True, exist_ok=True)
-        probe = path / ".write-test"
-        probe.write_text("")
-        probe.unlink()
+        # a probe of its own name: commands started side by side into one folder each
+        # check it (a shared name was one's probe deleted under the other's unlink)
+        with tempfile.NamedTemporaryFile(dir=path, prefix=".write-test-"):
+            pass
     except OSError as exc:
         raise ValueError(f"output folder {str(path)!r} is not writable: "
                          f"{exc.strerror or exc}") from None

@@ -105,6 +105,18 @@ def test_unwritable_output_folder_exits_2(tmp_path):
     assert "is not writable" in proc.stderr and "Traceback" not in proc.stderr
 
 
+def test_the_folder_check_leaves_another_commands_probe_alone(tmp_path):
+    """Two runs started side by side into one parent folder: one said "output folder ...
+    is not writable: No such file or directory", its probe file (one name for all)
+    deleted by the other's check. Each check now writes a probe of its own name."""
+    from cosim import cli
+    other = tmp_path / ".write-test"  # the probe of the other command, checking now
+    other.write_text("")
+    assert cli.writable_folder(tmp_path) == tmp_path
+    assert other.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".write-test"]
+
+
 @pytest.mark.skipif(os.geteuid() == 0, reason="root can write anywhere")
 def test_read_only_output_folder_exits_2(tmp_path):
     tmp_path.chmod(0o500)
