@@ -51,7 +51,6 @@ JOINT_GAP_LIMIT, or a non-finite state raise :class:`BlowUp`.
 import ctypes
 import math
 from dataclasses import dataclass
-from operator import itemgetter
 
 import pymunk
 from pymunk._chipmunk_cffi import ffi, lib
@@ -61,7 +60,9 @@ from rover_planar.fmi_support import load_compiled
 from rover_planar.drive import VehicleSpeedPI, WheelSpeedPI
 from rover_planar.linkage import box_pitch_inertia, two_bar_link
 from rover_planar.mounts import MOUNTS, mount_accelerations
-from rover_planar.wheel_load import linearized_wheel_load
+from rover_planar.wheel_load import (LOAD_SIZE, MIN_INTERNAL_STEP,
+                                     linearized_wheel_load, stable_internal_step,
+                                     substep_count)
 
 #: Standard gravity [m/s2], the unit of the acceleration bound.
 G0 = 9.80665
@@ -71,8 +72,6 @@ SPEED_LIMIT = 5.0
 #: Bound on the chassis vertical acceleration [m/s2]: 100 g0, about 55 times the
 #: largest peak the paper reports (1.8 g on rough upland).
 ACCEL_LIMIT = 100.0 * G0
-#: Smallest internal step the stability bound may ask for [s] (PlanarRover.stable_step).
-MIN_INTERNAL_STEP = 1e-5
 #: Communication steps shorter than this [s] move no body (RoverPlanar.step): the
 #: motion in them is below 1e-10 m at the rover's speeds, while Chipmunk's position
 #: correction would change a velocity by a finite amount in any step, which over 1 ns or
@@ -83,8 +82,6 @@ TINY_STEP = 1e-9
 JOINT_GAP_LIMIT = 0.005
 
 WHEELS = (0, 1, 2)
-#: Load values per wheel before the expansion point (PlanarRover.advance).
-LOAD_SIZE = 15
 BODY_NAMES = ("chassis", "rocker", "bogie", "wheel 1", "wheel 2", "wheel 3")
 
 #: Byte offsets, in Chipmunk 7's structs (chipmunk_structs.h, 64-bit), of the state
@@ -117,37 +114,8 @@ def _set_doubles(handle, offset, values):
 #: Offsets of the wheels' (x, z, vx, vz, angle, spin) in PlanarRover's body state (the
 #: bodies 3, 4, 5 of BODY_NAMES).
 _WHEEL_OFFSETS = tuple(6 * k for k in (3, 4, 5))
-#: (cz, dFx_dvx, dFx_dvz, dFz_dvx) of a wheel's load values (stable_step).
-_VELOCITY_JACOBIAN = itemgetter(4, 6, 7, 9)
-
-
 class BlowUp(RuntimeError):
     """The state left the physical bounds (see the module docstring)."""
-
-
-def substep_count(h, dt_max):
-    """Number of equal internal steps of at most ``dt_max`` that make up ``h``.
-
-    A ratio within 1e-9 of an integer counts as that integer, so that h = 0.01 s with
-    dt_max = 0.001 s gives 10, not 11.
-
-    Parameters
-    ----------
-    h : float
-        Communication step [s], > 0.
-    dt_max : float
-        Largest internal step [s], > 0.
-
-    Returns
-    -------
-    int
-        n >= 1.
-    """
-    ratio = h / dt_max
-    nearest = round(ratio)
-    if nearest >= 1 and abs(ratio - nearest) <= 1e-9 * nearest:
-        return int(nearest)
-    return max(1, math.ceil(ratio))
 
 
 @dataclass(frozen=True)
@@ -538,35 +506,9 @@ class PlanarRover:
 
     def stable_step(self, loads):
         """Largest internal step for which the explicit velocity terms of the wheel loads
-        are stable [s].
-
-        The wheel loads are explicit in the wheel-centre velocity (the spin rate is
-        implicit). Explicit Euler on m dv/dt = D v is stable while dt |D| / m < 2 for
-        every mode; the effective mass of any mode that moves a wheel centre is at least
-        the wheel mass (the joints only add mass), so dt = m_wheel / |D|, with |D| the
-        Frobenius norm (a bound on the spectral radius) of the wheel's translational
-        velocity Jacobian [[dFx/dvx, dFx/dvz], [dFz/dvx, dFz/dvz]], is stable with a
-        factor of 2 to spare (which also covers two wheels acting in one mode, as on the
-        bogie). Never below MIN_INTERNAL_STEP.
-
-        Parameters
-        ----------
-        loads : sequence of 3 tuples
-            As in :meth:`advance`.
-
-        Returns
-        -------
-        float
-            dt [s].
-        """
-        largest = 0.0
-        for cz, fx_vx, fx_vz, fz_vx in map(_VELOCITY_JACOBIAN, loads):
-            norm = math.sqrt(fx_vx * fx_vx + fx_vz * fx_vz + fz_vx * fz_vx + cz * cz)
-            if norm > largest:
-                largest = norm
-        if largest == 0.0:
-            return math.inf
-        return max(MIN_INTERNAL_STEP, self.masses.wheel_mass / largest)
+        ``loads`` (as in :meth:`advance`) are stable [s]: stable_internal_step with this
+        rover's wheel mass."""
+        return stable_internal_step(loads, self.masses.wheel_mass)
 
     # -- the FMU's compiled step -----------------------------------------------------
     def compiled_step(self, h_max):

@@ -1,0 +1,1 @@
+../common/fmi_support.py

@@ -1,0 +1,323 @@
+"""The six-wheel rocker-bogie as a MuJoCo multibody system, stepped with the wheel loads
+of the co-simulation interface.
+
+The model is spatial_model's (both sides of rover_planar, a differential between the
+rockers). Each wheel gets, per communication step, the load values rover_planar gets
+(the contract of docs/architecture.md: force, moment, their Jacobian in the wheel state,
+the expansion point and the soil's two-slope law), applied inside every internal step by
+the same first-order expansion (wheel_load.linearized_wheel_load, one shared module) and
+the same motors (drive.WheelSpeedPI: PI on the wheel's spin relative to its link, the
+soil moment's slope implicit; drive.VehicleSpeedPI on the chassis forward speed). The
+load acts in the wheel's plane: a force (Fx, 0, Fz) in world axes at the wheel centre and
+the moment My about the wheel's axle.
+
+Integration: MuJoCo's semi-implicit Euler (velocities first, then positions with the new
+velocities), so a load evaluated at the positions at the start of an internal step makes
+the normal contact symplectic, as rover_planar's load at the positions after pymunk's
+position update does. Each internal step runs mj_step1 (positions and velocities), the
+loads and motors from that state, then mj_step2. The communication step h is cut into
+n = ceil(h / min(dt_max, stable step)) equal internal steps (wheel_load.substep_count,
+wheel_load.stable_internal_step).
+
+Blow-up bounds, checked after every communication step: a non-finite state, a chassis
+speed or a wheel's rim speed (relative to its link) above rover_planar's SPEED_LIMIT
+raise :class:`SpatialBlowUp`.
+"""
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from rover_spatial.drive import VehicleSpeedPI, WheelSpeedPI
+from rover_spatial.spatial_model import (DEFAULT_CHASSIS_WIDTH, DEFAULT_TRACK, SIDES,
+                                         WHEEL_NAMES, model_xml)
+from rover_spatial.wheel_load import (LOAD_SIZE, linearized_wheel_load,
+                                      stable_internal_step, substep_count)
+
+#: Speed bound [m/s] (rover_planar.multibody.SPEED_LIMIT: 90 times 200 m/h).
+SPEED_LIMIT = 5.0
+#: Load values per wheel: the contract's 15, the expansion point (z0, vx0, vz0,
+#: omega0) and the two-slope law (kz_unload, kz_yield, yield_dz).
+LOAD_VALUES = LOAD_SIZE + 7
+#: The body that carries each wheel's motor (WHEEL_NAMES order).
+CARRIERS = tuple(("rocker_" if name.startswith("front") else "bogie_") + name.split("_")[1]
+                 for name in WHEEL_NAMES)
+
+
+class SpatialBlowUp(RuntimeError):
+    """The state left the physical bounds (module docstring)."""
+
+
+@dataclass
+class SpatialStep:
+    """What happened inside the last communication step.
+
+    Attributes
+    ----------
+    az_mean : float
+        Chassis centroid vertical acceleration, velocity change over the step / h [m/s2].
+    az_peak : float
+        Internal-step chassis vertical acceleration of largest magnitude, signed [m/s2].
+    torque_mean : list of float
+        Mean drive torque of each wheel over the step [N.m], positive forward rolling.
+    """
+    az_mean: float
+    az_peak: float
+    torque_mean: list
+
+
+def euler_angles(quaternion):
+    """Roll, pitch and yaw of a body from its orientation quaternion.
+
+    Tait-Bryan z-y'-x'' angles (yaw about z, then pitch about the new y, then roll about
+    the new x) of the rotation q = (w, x, y, z): roll = atan2(2 (w x + y z),
+    1 - 2 (x^2 + y^2)), pitch_y = asin(2 (w y - z x)), yaw = atan2(2 (w z + x y),
+    1 - 2 (y^2 + z^2)) (e.g. J. Diebel, Representing attitude: Euler angles, unit
+    quaternions, and rotation vectors, Stanford, 2006, eq. 290 for the 3-2-1 sequence).
+    The pitch returned is minus pitch_y: positive nose up, as rover_planar's.
+
+    Parameters
+    ----------
+    quaternion : sequence of 4 floats
+        (w, x, y, z), unit.
+
+    Returns
+    -------
+    tuple of float
+        (roll [rad], positive right side down; pitch [rad], positive nose up; yaw [rad],
+        positive to the left).
+    """
+    w, x, y, z = quaternion
+    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    sine = max(-1.0, min(1.0, 2.0 * (w * y - z * x)))
+    yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    return roll, -math.asin(sine), yaw
+
+
+class SpatialRover:
+    """The six-wheel rocker-bogie rover in MuJoCo.
+
+    Parameters
+    ----------
+    linkage : linkage.Linkage
+        Each side's geometry (rover_planar's).
+    masses : rover_planar.multibody.MassModel
+        Masses and inertias of one side (side_mass is half the rover).
+    drive : rover_planar.multibody.Drive
+        Motor controller settings, shared by the six motors.
+    gravity : float
+        Gravitational acceleration [m/s2], > 0.
+    dt_max : float
+        Largest internal step [s], > 0.
+    x_rear, z_axle : float
+        Initial rear axles' x and axle height [m]; the rover starts level and at rest.
+    speed_control : rover_planar.multibody.SpeedControl or None
+        Outer loop on the chassis forward speed; None: every wheel's spin reference is
+        speed_command / wheel radius.
+    track, chassis_width : float
+        spatial_model's choices [m].
+    """
+
+    def __init__(self, linkage, masses, drive, gravity, dt_max, x_rear, z_axle,
+                 speed_control=None, track=DEFAULT_TRACK, chassis_width=DEFAULT_CHASSIS_WIDTH):
+        if not (math.isfinite(dt_max) and dt_max > 0.0):
+            raise ValueError(f"internal step {dt_max} s is out of range: must be > 0")
+        self.linkage = linkage
+        self.masses = masses
+        self.dt_max = dt_max
+        self.radius = linkage.wheel_radius
+        self.model = mujoco.MjModel.from_xml_string(
+            model_xml(linkage, masses, gravity, x_rear, z_axle, track, chassis_width,
+                      dt=dt_max))
+        self.data = mujoco.MjData(self.model)
+        body = self._body_id
+        self._chassis = body("chassis")
+        self._wheels = [body(f"wheel_{name}") for name in WHEEL_NAMES]
+        self._carriers = [body(name) for name in CARRIERS]
+        self._wheel_dof = [int(self.model.jnt_dofadr[self._joint_id(f"wheel_{name}")])
+                           for name in WHEEL_NAMES]
+        self._wheel_qpos = [int(self.model.jnt_qposadr[self._joint_id(f"wheel_{name}")])
+                            for name in WHEEL_NAMES]
+        self._rockers = [int(self.model.jnt_qposadr[self._joint_id(f"rocker_{side}")])
+                         for side, _ in SIDES]
+        self.controllers = [WheelSpeedPI(drive.kp, drive.ki, drive.torque_max,
+                                         masses.wheel_inertia) for _ in WHEEL_NAMES]
+        self.speed_loop = (None if speed_control is None else
+                           VehicleSpeedPI(speed_control.kp, speed_control.ki,
+                                          speed_control.slip_max))
+        self._velocity = np.zeros(6)
+        self._kinematics()
+
+    def _body_id(self, name):
+        return mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, name)
+
+    def _joint_id(self, name):
+        return mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, name)
+
+    @property
+    def mass(self):
+        """The whole rover's mass as MuJoCo has it [kg]."""
+        return float(self.model.body_subtreemass[self._chassis])
+
+    # -- integration ---------------------------------------------------------------
+    def advance(self, h, loads, speed_command):
+        """Integrate one communication step.
+
+        Parameters
+        ----------
+        h : float
+            Communication step [s], > 0.
+        loads : sequence of 6 sequences
+            Per wheel (WHEEL_NAMES order) its LOAD_VALUES load values: the contract's 15
+            (wheel_load.linearized_wheel_load), the expansion point z0 [m], vx0, vz0
+            [m/s], omega0 [rad/s] (forward rolling), then kz_unload [N/m], kz_yield
+            [N/m], yield_dz [m].
+        speed_command : float
+            Commanded forward speed [m/s] (as rover_planar's).
+
+        Returns
+        -------
+        SpatialStep
+
+        Raises
+        ------
+        SpatialBlowUp
+            The state left the physical bounds; the model must not be stepped again.
+        """
+        if len(loads) != len(WHEEL_NAMES) or any(len(v) != LOAD_VALUES for v in loads):
+            raise ValueError(f"loads: {len(WHEEL_NAMES)} wheels of {LOAD_VALUES} values each")
+        n = substep_count(h, min(self.dt_max, stable_internal_step(loads,
+                                                                     self.masses.wheel_mass)))
+        dt = h / n
+        model, data = self.model, self.data
+        model.opt.timestep = dt
+        if self.speed_loop is None:
+            omega_ref = speed_command / self.radius
+        else:  # sampled at the communication point, held over the step
+            omega_ref = self.speed_loop.rim_speed(speed_command, self.forward_speed(),
+                                                  h) / self.radius
+        stations = []
+        for k, load in enumerate(loads):
+            values = tuple(map(float, load))
+            stations.append((self._wheels[k], self._wheel_dof[k], self.controllers[k].step,
+                             values[:LOAD_SIZE], values[LOAD_SIZE:LOAD_SIZE + 4],
+                             values[LOAD_SIZE + 4:]))
+        lowest = [0.0] * len(WHEEL_NAMES)
+        sums = [0.0] * len(WHEEL_NAMES)
+        velocity = self._velocity
+        vc_start = vc = float(data.qvel[2])
+        peak = 0.0
+        for _ in range(n):
+            mujoco.mj_step1(model, data)
+            for k, (wheel, dof, drive, load, origin, soil) in enumerate(stations):
+                z0, vx0, vz0, omega0 = origin
+                mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, wheel,
+                                         velocity, 0)
+                axle = data.xmat[wheel, 1::3]  # the wheel's y axis in world axes
+                spin = float(velocity[0] * axle[0] + velocity[1] * axle[1]
+                             + velocity[2] * axle[2])
+                dz = float(data.xpos[wheel, 2]) - z0
+                fx, fz, my, slope = linearized_wheel_load(
+                    load, dz, float(velocity[3]) - vx0, float(velocity[5]) - vz0,
+                    spin - omega0, soil, lowest[k])
+                if dz < lowest[k]:
+                    lowest[k] = dz
+                tau, my = drive(omega_ref, float(data.qvel[dof]), my, slope, dt)
+                data.xfrc_applied[wheel, :3] = (fx, 0.0, fz)
+                data.xfrc_applied[wheel, 3:] = my * axle
+                data.qfrc_applied[dof] = tau
+                sums[k] += tau
+            mujoco.mj_step2(model, data)
+            vc_new = float(data.qvel[2])
+            accel = (vc_new - vc) / dt
+            if not abs(accel) <= abs(peak):
+                peak = accel
+            vc = vc_new
+        # mj_step2 leaves the positions' kinematics at the last step's start: bring them
+        # to the state the step ended in, which wheel_state and chassis_state report
+        self._kinematics()
+        self._check_bounds()
+        return SpatialStep(az_mean=(vc - vc_start) / h, az_peak=peak,
+                           torque_mean=[s / n for s in sums])
+
+    def _kinematics(self):
+        """Body positions, orientations and velocities of the current qpos and qvel
+        (MuJoCo's position and velocity stages: what mj_forward computes before the
+        forces)."""
+        mujoco.mj_kinematics(self.model, self.data)
+        mujoco.mj_comPos(self.model, self.data)
+        mujoco.mj_comVel(self.model, self.data)
+
+    def _check_bounds(self):
+        data = self.data
+        if not (np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))):
+            raise SpatialBlowUp(f"the state is not finite at t = {data.time!r} s")
+        chassis = float(np.linalg.norm(data.qvel[:3]))
+        rim = max(abs(float(data.qvel[d])) for d in self._wheel_dof) * self.radius
+        for what, speed in (("the chassis", chassis), ("a wheel's rim", rim)):
+            if speed > SPEED_LIMIT:
+                raise SpatialBlowUp(f"{what} moves at {speed:.4g} m/s at t = "
+                                    f"{data.time!r} s, beyond the bound of {SPEED_LIMIT} m/s")
+
+    # -- state ---------------------------------------------------------------------
+    def forward_speed(self):
+        """Chassis centroid speed along its heading in the horizontal plane [m/s]."""
+        _, _, yaw = euler_angles(self.data.qpos[3:7])
+        return float(self.data.qvel[0] * math.cos(yaw) + self.data.qvel[1] * math.sin(yaw))
+
+    def wheel_state(self, i):
+        """State of wheel i (WHEEL_NAMES order) for its soil model.
+
+        Returns
+        -------
+        tuple of float
+            x, y, z [m] of the wheel centre, vx, vy, vz [m/s], omega [rad/s] (spin about
+            its axle relative to the world, positive forward rolling), angle [rad] (its
+            rotation: the joint angle plus the carrier's rotation about y, positive
+            forward rolling).
+        """
+        model, data = self.model, self.data
+        wheel = self._wheels[i]
+        velocity = np.zeros(6)
+        mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, wheel, velocity, 0)
+        axle = data.xmat[wheel, 1::3]
+        carrier = data.xmat[self._carriers[i]]
+        carrier_angle = math.atan2(carrier[2], carrier[8])  # rotation about y: R02, R22
+        x, y, z = map(float, data.xpos[wheel])
+        return (x, y, z, float(velocity[3]), float(velocity[4]), float(velocity[5]),
+                float(np.dot(velocity[:3], axle)),
+                float(data.qpos[self._wheel_qpos[i]]) + carrier_angle)
+
+    def chassis_state(self):
+        """(x, y, z [m], vx, vy, vz [m/s], roll, pitch, yaw [rad]) of the chassis
+        centroid; angles as :func:`euler_angles`."""
+        data = self.data
+        return (*map(float, data.qpos[:3]), *map(float, data.qvel[:3]),
+                *euler_angles(data.qpos[3:7]))
+
+    def rocker_angles(self):
+        """(left, right) rocker angles relative to the chassis [rad], positive front end
+        up (the differential holds them opposite)."""
+        return tuple(-float(self.data.qpos[a]) for a in self._rockers)
+
+    def get_state(self):
+        """Everything the next steps depend on, as plain numbers (for an FMU state)."""
+        data = self.data
+        return {"time": float(data.time), "qpos": data.qpos.tolist(),
+                "qvel": data.qvel.tolist(), "qacc_warmstart": data.qacc_warmstart.tolist(),
+                "integrals": [c.integral for c in self.controllers],
+                "loop": None if self.speed_loop is None else self.speed_loop.integral}
+
+    def set_state(self, state):
+        """Restore a :meth:`get_state`."""
+        data = self.data
+        data.time = state["time"]
+        data.qpos[:] = state["qpos"]
+        data.qvel[:] = state["qvel"]
+        data.qacc_warmstart[:] = state["qacc_warmstart"]
+        for controller, integral in zip(self.controllers, state["integrals"]):
+            controller.integral = integral
+        if self.speed_loop is not None:
+            self.speed_loop.integral = state["loop"]
+        self._kinematics()

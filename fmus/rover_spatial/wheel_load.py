@@ -1,0 +1,1 @@
+../common/wheel_load.py

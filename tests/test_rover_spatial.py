@@ -1,0 +1,185 @@
+"""The spatial rover's multibody core (fmus/rover_spatial, issue 28): its mass
+properties, gravity, static wheel loads against the planar side's, roll on a raised
+side, the differential, and its state round trip. The ground is a linear spring-damper
+under each wheel, evaluated at every communication step and handed over as the
+interface's load and Jacobian (the wheel_soil FMU's place)."""
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "fmus"))
+
+from rover_planar.linkage import Linkage, two_bar_link  # noqa: E402
+from rover_planar.multibody import Drive, MassModel, PlanarRover  # noqa: E402
+from rover_spatial.spatial_model import (DEFAULT_TRACK, WHEEL_NAMES, box_inertia,  # noqa: E402
+                                         planar_link_inertia)
+from rover_spatial.spatial_multibody import (LOAD_VALUES, SpatialRover,  # noqa: E402
+                                             euler_angles)
+
+#: RoverPlanar's defaults (its readme).
+LINKAGE = Linkage(wheel_radius=0.15, rocker_front=0.5, rocker_rear=0.25,
+                  rocker_pivot_height=0.25, bogie_front=0.25, bogie_rear=0.25,
+                  bogie_pivot_height=0.15)
+MASSES = MassModel(side_mass=60.0, wheel_mass=2.0, wheel_inertia=0.02, rocker_mass=3.0,
+                   bogie_mass=2.0, chassis_length=1.0, chassis_height=0.4,
+                   chassis_cg_x=0.0, chassis_cg_height=0.1)
+DRIVE = Drive(kp=50.0, ki=250.0, torque_max=10.0)
+GRAVITY = 1.62
+START_Z = 0.146
+#: The spring ground: stiffness [N/m], normal and longitudinal damping [N.s/m].
+K, C, CX = 2e4, 300.0, 300.0
+H = 0.005
+
+
+def spring_load(z, vx, vz, omega, ground=0.0):
+    """The 22 load values of a wheel on a linear spring-damper ground at ``ground``:
+    Fz = K (ground + r - z) - C vz, Fx = -CX vx, with their Jacobian, expanded about the
+    wheel state itself (a Gauss-Seidel exchange)."""
+    origin = [z, vx, vz, omega, 0.0, 0.0, 0.0]
+    penetration = ground + LINKAGE.wheel_radius - z
+    if penetration <= 0.0:
+        return [0.0] * 15 + origin
+    return ([-CX * vx, K * penetration - C * vz, 0.0, K, C, 0.0, -CX] + [0.0] * 8
+            + origin)
+
+
+def spatial(**kwargs):
+    return SpatialRover(LINKAGE, MASSES, DRIVE, GRAVITY, 0.002, 0.0, START_Z, **kwargs)
+
+
+def settle(rover, grounds, seconds=10.0):
+    """Step ``rover`` (SpatialRover) at rest on the spring grounds (one height per
+    wheel) for ``seconds``; returns the last step's loads."""
+    for _ in range(round(seconds / H)):
+        loads = []
+        for i, ground in enumerate(grounds):
+            _, _, z, vx, _, vz, omega, _ = rover.wheel_state(i)
+            loads.append(spring_load(z, vx, vz, omega, ground))
+        rover.advance(H, loads, 0.0)
+    return loads
+
+
+def test_the_rover_weighs_what_the_two_planar_sides_weigh():
+    assert spatial().mass == pytest.approx(2.0 * MASSES.side_mass, rel=1e-12)
+
+
+def test_a_link_in_its_plane_has_the_planar_pitch_inertia_and_the_plane_body_laws():
+    hub, a, b = (0.0, 0.25), (0.5, 0.0), (-0.25, 0.15)
+    com, (ixx, iyy, izz, ixy, ixz, iyz) = planar_link_inertia(hub, a, b, 3.0)
+    planar_com, planar_iyy = two_bar_link(hub, a, b, 3.0)
+    assert com == planar_com and iyy == pytest.approx(planar_iyy, rel=1e-12)
+    assert ixy == iyz == 0.0 and iyy == ixx + izz
+    # one horizontal bar and one vertical bar of equal length: by hand
+    com, (ixx, iyy, izz, _, ixz, _) = planar_link_inertia((0.0, 0.0), (1.0, 0.0),
+                                                          (0.0, 1.0), 2.0)
+    assert com == pytest.approx((0.25, 0.25))
+    # each bar 1 kg: I_xx = 1 (1/12) + 1 (0.25^2) + 1 (0.25^2) [the vertical bar's own
+    # 1/12 about x, both centres 0.25 from the link's in z]
+    assert ixx == pytest.approx(1.0 / 12.0 + 2.0 * 0.0625)
+    assert izz == pytest.approx(ixx)
+    # I_xz = -sum m dx dz over the bars' centres (0.5, 0) and (0, 0.5) from (0.25, 0.25)
+    assert ixz == pytest.approx(-(0.25 * -0.25 + -0.25 * 0.25))
+    assert box_inertia(12.0, 1.0, 2.0, 3.0) == pytest.approx((13.0, 10.0, 5.0))
+
+
+def test_without_ground_the_chassis_falls_at_lunar_gravity():
+    rover = spatial()
+    loads = [[0.0] * 15 + [rover.wheel_state(i)[2], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+             for i in range(len(WHEEL_NAMES))]
+    for _ in range(20):
+        step = rover.advance(H, loads, 0.0)
+        assert step.az_mean == pytest.approx(-GRAVITY, rel=1e-12)
+        assert step.az_peak == pytest.approx(-GRAVITY, rel=1e-12)
+    assert rover.chassis_state()[5] == pytest.approx(-GRAVITY * 20 * H, rel=1e-12)
+
+
+def test_static_wheel_loads_sum_to_the_weight_and_are_the_planar_sides():
+    """Issue 28: static wheel loads sum to the weight within 1 %; on level ground each
+    side carries what the planar side carries, wheel by wheel."""
+    rover = spatial()
+    loads = settle(rover, [0.0] * 6)
+    vertical = [load[1] for load in loads]
+    assert sum(vertical) == pytest.approx(2.0 * MASSES.side_mass * GRAVITY, rel=1e-3)
+    planar = PlanarRover(LINKAGE, MASSES, DRIVE, GRAVITY, 1.0, 0.002, 10, 0.0, START_Z)
+    for _ in range(2000):
+        planar_loads = [spring_load(*planar.wheel_state(i)[1:5]) for i in range(3)]
+        planar.advance(H, planar_loads, 0.0)
+    planar_vertical = [load[1] for load in planar_loads]
+    assert vertical[:3] == pytest.approx(planar_vertical, rel=1e-4)
+    assert vertical[3:] == pytest.approx(planar_vertical, rel=1e-4)
+    # front wheels carry less than the bogie's: the geometry's, not a tie
+    assert vertical[0] < vertical[1]
+
+
+def test_a_raised_side_rolls_the_chassis_by_its_height_over_the_track():
+    rover = spatial()
+    rise = 0.05
+    loads = settle(rover, [rise] * 3 + [0.0] * 3)
+    roll = rover.chassis_state()[6]
+    # the left side up: the right side down, positive roll; the springs' deflections
+    # differ a little with the load transfer
+    assert roll == pytest.approx(math.asin(rise / DEFAULT_TRACK), rel=0.02)
+    vertical = [load[1] for load in loads]
+    assert sum(vertical) == pytest.approx(2.0 * MASSES.side_mass * GRAVITY, rel=1e-3)
+    # the centre of mass above the contact plane moves downhill: the low side carries more
+    assert sum(vertical[3:]) > sum(vertical[:3])
+
+
+def test_the_differential_holds_the_rockers_opposite_and_the_chassis_between():
+    """A bump under the left front wheel alone: the left rocker turns front-up, the
+    right one as much front-down, and the chassis pitches half the left rocker's world
+    angle (the mean of the two rockers')."""
+    rover = spatial()
+    settle(rover, [0.04, 0.0, 0.0, 0.0, 0.0, 0.0])
+    left, right = rover.rocker_angles()
+    assert left > 0.01
+    assert right == pytest.approx(-left, rel=1e-4)
+    pitch = rover.chassis_state()[7]
+    assert pitch == pytest.approx(0.5 * ((pitch + left) + (pitch + right)), abs=1e-6)
+    # one raised wheel lifts its side: the chassis rolls
+    assert rover.chassis_state()[6] > 1e-3
+
+
+def test_euler_angles_of_known_rotations():
+    half = math.radians(10.0) / 2.0
+    assert euler_angles((math.cos(half), math.sin(half), 0.0, 0.0)) == pytest.approx(
+        (math.radians(10.0), 0.0, 0.0))
+    # a rotation about +y lowers the nose: pitch (nose up) is minus it
+    assert euler_angles((math.cos(half), 0.0, math.sin(half), 0.0)) == pytest.approx(
+        (0.0, -math.radians(10.0), 0.0))
+    assert euler_angles((math.cos(half), 0.0, 0.0, math.sin(half))) == pytest.approx(
+        (0.0, 0.0, math.radians(10.0)))
+
+
+def test_a_restored_state_repeats_the_steps_bit_for_bit():
+    rover = spatial()
+    settle(rover, [0.0, 0.01, 0.0, 0.0, 0.0, 0.02], seconds=0.5)
+
+    def drive(steps):
+        out = []
+        for _ in range(steps):
+            loads = [spring_load(*(lambda s: (s[2], s[3], s[5], s[6]))(rover.wheel_state(i)))
+                     for i in range(6)]
+            step = rover.advance(H, loads, 200.0 / 3600.0)
+            out.append((step.az_mean, step.az_peak, *step.torque_mean,
+                        *rover.chassis_state()))
+        return out
+
+    state = rover.get_state()
+    first = drive(40)
+    rover.set_state(state)
+    assert drive(40) == first
+
+
+def test_bad_loads_name_the_expected_shape():
+    rover = spatial()
+    with pytest.raises(ValueError, match=f"6 wheels of {LOAD_VALUES} values"):
+        rover.advance(H, [[0.0] * 15] * 6, 0.0)
+    with pytest.raises(ValueError, match="internal step"):
+        SpatialRover(LINKAGE, MASSES, DRIVE, GRAVITY, 0.0, 0.0, START_Z)
+    with pytest.raises(ValueError, match="track"):
+        spatial(track=-1.0)
+    assert np.isfinite(rover.chassis_state()).all()
