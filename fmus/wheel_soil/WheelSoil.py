@@ -19,6 +19,7 @@ from wheel_soil.fmi_support import DiscardStep, LunarSlave, NativeStep
 from wheel_soil.geometry import GEOMETRY, PARAMETER_NAMES, VaneWheel
 from wheel_soil.interaction import DING_2011, FITTED_LUG_RATIO, FITTED_SLIP, Interaction
 from wheel_soil.interaction import PARAMETER_NAMES as INTERACTION_NAMES
+from wheel_soil.lateral import OUTPUTS as LATERAL_NAMES, lateral_force
 from wheel_soil.soil_memory import DEFAULT as DEFAULT_RELOADING, K0_RANGE, Reloading, Trace
 from wheel_soil.soil_memory import PARAMETER_NAMES as RELOADING_NAMES
 from wheel_soil.soils import SOIL_FIELDS, SOIL_SETS, SOIL_UNITS, Soil, soil_by_code
@@ -87,8 +88,19 @@ LEAD = (
 #: The wheel ahead's sample before the first step: none (x NaN: the first step's
 #: sample starts the trace; a host may pass no values before it).
 NO_LEAD = (math.nan, 0.0, 0.0)
+#: The wheel's lateral velocity (the spatial rover; wheel_soil.lateral): 0 in the plane.
+LATERAL_INPUT = ("wheel.vy", 0.0, "m/s", "wheel centre velocity along the wheel's axle, "
+                 "positive to its left (0: planar rover)")
+#: The lateral force and its Jacobian (wheel_soil.lateral.lateral_force): name, unit,
+#: description.
+LATERAL = tuple(zip(LATERAL_NAMES, ("N", "N/m", "N.s/m", "N.s/m", "N.s/m"), (
+    "lateral soil force on the wheel centre along its axle, positive to its left "
+    "(lateral shear of the patch, Ishigami et al. 2007)",
+    "dFy/dz at the communication point", "dFy/dvx at the communication point",
+    "dFy/dvz at the communication point", "dFy/dvy at the communication point")))
 #: The inputs of the compiled step (wheel_soil_core.c, wheel_soil_step), in order.
-STEP_INPUTS = MODEL_INPUTS + ("wheel.x",) + tuple(name for name, *_ in LEAD)
+STEP_INPUTS = (MODEL_INPUTS + ("wheel.x",) + tuple(name for name, *_ in LEAD)
+               + (LATERAL_INPUT[0],))
 #: The expansion point of the load's linearization: the wheel state the outputs were
 #: evaluated at, given back with them so that the rover expands about it whatever the
 #: engine's order (docs/architecture.md); (output, input it echoes, unit, description).
@@ -159,7 +171,9 @@ JACOBIAN = {"force.x": {"z": (1.0, "dFx_dz"), "vx": (1.0, "dFx_dvx"), "vz": (1.0
             "force.z": {"z": (-1.0, "stiffness"), "vx": (1.0, "dFz_dvx"),
                         "vz": (-1.0, "damping"), "omega": (1.0, "dFz_domega")},
             "torque": {"z": (1.0, "dMy_dz"), "vx": (1.0, "dMy_dvx"), "vz": (1.0, "dMy_dvz"),
-                       "omega": (1.0, "dMy_domega")}}
+                       "omega": (1.0, "dMy_domega")},
+            "force.y": {"z": (1.0, "dFy_dz"), "vx": (1.0, "dFy_dvx"), "vz": (1.0, "dFy_dvz"),
+                        "vy": (1.0, "dFy_dvy")}}
 #: The trace of the wheels ahead read where the wheel rolls (after the step).
 RUT = (("rut.sinkage", "m", "largest depth below the virgin surface the wheels ahead "
                             "pressed the soil to where this wheel rolls (0: virgin soil)"),
@@ -223,11 +237,14 @@ class WheelSoil(LunarSlave):
         self.parameter("slip_v_min", 0.01, unit="m/s", min=0.0,
                        description="speed below which slip and rolling resistance are "
                                    "regularised (> 0)")
-        for name, start, unit, description in INPUTS + LEAD:
+        for name, start, unit, description in INPUTS + LEAD + (LATERAL_INPUT,):
             self.input(name, start, unit=unit, description=description)
         for name, _, unit, description in OUTPUTS:
             self.output(name, unit=unit, description=description,
                         depends=MODEL_INPUTS + ("wheel.x",))
+        for name, unit, description in LATERAL:
+            self.output(name, unit=unit, description=description,
+                        depends=MODEL_INPUTS + ("wheel.x", LATERAL_INPUT[0]))
         for name, source, unit, description in ORIGIN:
             self.output(name, unit=unit, description=description, depends=(source,))
         self.output(SINKAGE_SLIP, unit="1", description=(
@@ -342,6 +359,7 @@ class WheelSoil(LunarSlave):
         written = ([(first + k, name) for k, name in enumerate(self._output_names)]
                    + [(first + results, SINKAGE_SLIP)]
                    + [(first + results + 3 + k, name) for k, (name, *_) in enumerate(RUT)]
+                   + [(first + results + 5 + k, name) for k, name in enumerate(LATERAL_NAMES)]
                    + list(enumerate(self._origin_names))
                    + [(STEP_INPUTS.index("wheel.x"), "track.x")])
 
@@ -355,8 +373,8 @@ class WheelSoil(LunarSlave):
             core.own_depth, core.own_travel = self.own
             core.lead_x, core.lead_depth, core.lead_pressure = self.lead
 
-        return NativeStep(function, core, STEP_INPUTS, results + 5, written, pull=pull,
-                          push=push)
+        return NativeStep(function, core, STEP_INPUTS, results + 5 + len(LATERAL_NAMES),
+                          written, pull=pull, push=push)
 
     def native_ready(self):
         """After the first step: the first one may need the all-zero-inputs rule."""
@@ -446,3 +464,15 @@ class WheelSoil(LunarSlave):
             values[name] = value
         values["track.x"] = x
         values.update(zip(self._written, results + state[:4]))
+        values.update(zip(LATERAL_NAMES, self._lateral(state, results)))
+
+    def _lateral(self, state, results):
+        """The lateral force and its Jacobian at the inputs (wheel_soil.lateral), from
+        the contact's results (ContactForces: sinkage, normal force, stiffness)."""
+        model = self.contact_model
+        slope = state[6]
+        return lateral_force(self._values[LATERAL_INPUT[0]],
+                             state[1] * math.cos(slope) + state[2] * math.sin(slope), slope,
+                             results[17], results[15], results[3], model.soil.c,
+                             math.tan(model.soil.phi), model.wheel.width, model.wheel.radius,
+                             model.soil.K, model.v_min)

@@ -27,6 +27,7 @@ typedef struct {
     double lead_x, lead_depth, lead_pressure;  /* the wheel ahead's last sample */
     double spacing;          /* Trace: node spacing */
     double kc, kphi, c, K, gamma, mu_m;
+    double width;            /* the wheel width (lateral_force) */
     long bulldozing;   /* 1: the six bulldozing terms below are used */
     double tan_phi, cohesive, frictional, l0_ratio, end_gamma, end_c;
     long element_count;      /* geometry.tread: (shift, half-angle, weight) triples */
@@ -244,6 +245,42 @@ static double janosi(double x, double* dj_dx) {
     double decay = expm1(-x);
     *dj_dx = -(x * (decay + 1.0) + decay) / (x * x);
     return 1.0 + decay / x;
+}
+
+/* lateral.lateral_force: out = F_y, dF_y/dz, dF_y/dvx, dF_y/dvz, dF_y/dv_y */
+static void lateral_force(const Core* p, double v_lateral, double v_tangent, double slope,
+                          double normal, double sinkage, double stiffness, double* out) {
+    if (normal <= 0.0 || sinkage <= 0.0) {
+        for (int i = 0; i < 5; ++i) out[i] = 0.0;
+        return;
+    }
+    double dlength;
+    double length = contact_length(sinkage, p->radius, &dlength);
+    double speed = fabs(v_tangent);
+    int faster = speed > p->v_min;
+    if (!faster) speed = p->v_min;
+    double ratio = length / (p->K * speed);
+    double x = fabs(v_lateral) * ratio;
+    double rate;
+    double fraction = janosi(x, &rate);
+    double strength = p->c * p->width * length + normal * p->capacity_ratio;
+    double sign = v_lateral > 0.0 ? 1.0 : (v_lateral < 0.0 ? -1.0 : 0.0);
+    double force = -sign * strength * fraction;
+    double dforce_dvy = -strength * rate * ratio;
+    double dforce_dvt = 0.0;
+    if (faster) {
+        double direction = v_tangent > 0.0 ? 1.0 : -1.0;
+        dforce_dvt = sign * strength * rate * x / speed * direction;
+    }
+    double cos_s = cos(slope);
+    double dlength_dz = -dlength * cos_s;
+    double dnormal_dz = -stiffness / cos_s;
+    out[0] = force;
+    out[1] = -sign * (fraction * (p->c * p->width * dlength_dz + p->capacity_ratio * dnormal_dz)
+                      + strength * rate * x / length * dlength_dz);
+    out[2] = dforce_dvt * cos_s;
+    out[3] = dforce_dvt * sin(slope);
+    out[4] = dforce_dvy;
 }
 
 /*
@@ -478,12 +515,14 @@ static void advance(const Core* p, const double* state, const double* out, doubl
 /*
  * WheelSoil's compiled step (fmus/common/status_shim.c, "Compiled step"), as
  * WheelSoil._update(h): in = z, vx, vz, omega, angle, ground height, slope (the FMU's
- * MODEL_INPUTS), then wheel.x, lead.x, lead.sinkage, lead.pressure (STEP_INPUTS). The
+ * MODEL_INPUTS), then wheel.x, lead.x, lead.sinkage, lead.pressure, wheel.vy (STEP_INPUTS). The
  * state held in the context (s_f, the own memory) advances over the step from the
  * results at the inputs, the wheel ahead's move since its last sample is written into
  * the trace, then out: the OUT_SIZE results of wheel_soil_evaluate at the inputs, the
  * new state and the trace read at wheel.x, followed by s_f, the own depth and travel
- * and the trace's depth and pressure at wheel.x (out[OUT_SIZE..OUT_SIZE + 4]). Declines (returns 1,
+ * and the trace's depth and pressure at wheel.x (out[OUT_SIZE..OUT_SIZE + 4]), then the
+ * lateral force and its Jacobian at wheel.vy, in[11] (lateral.lateral_force, after the
+ * results: out[OUT_SIZE + 5..OUT_SIZE + 9]). Declines (returns 1,
  * for the Python step to report, nothing changed) a slope outside (-pi/2, pi/2), as
  * WheelSoil._update rejects it, a sinkage that reaches the radius, and a trace lost
  * at wheel.x (the wheel ahead more than the window ahead: Python warns).
@@ -524,5 +563,7 @@ int wheel_soil_step(Core* p, const double* in, double* out, double h) {
     out[OUT_SIZE + 2] = next[2];
     out[OUT_SIZE + 3] = state[8];
     out[OUT_SIZE + 4] = state[9];
+    lateral_force(p, in[11], in[1] * cos(in[6]) + in[2] * sin(in[6]), in[6], out[17],
+                  out[15], out[3], &out[OUT_SIZE + 5]);
     return 0;
 }
