@@ -132,7 +132,7 @@ def _fake_landing_area(monkeypatch, heights_of):
     """Replace the landing-area cut that build_profile uses; returns its calls."""
     calls = []
 
-    def cut_profile(length, resolution, seed):
+    def cut_profile(length, resolution, seed, y=0.0):
         calls.append((length, resolution, seed))
         return heights_of(np.arange(round(length / resolution) + 1) * resolution)
 

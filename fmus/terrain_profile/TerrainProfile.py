@@ -15,8 +15,8 @@ from pythonfmu import Fmi2Slave  # noqa: F401  (pythonfmu looks for this import)
 
 from terrain_profile.fmi_support import LunarSlave, NativeStep
 from terrain_profile.profile import (DEFAULT_LENGTH, DEFAULT_RESOLUTION, DEFAULT_RUN_IN,
-                                     MAX_LENGTH, MAX_RUN_IN, MAX_SEED, SURFACES,
-                                     build_profile)
+                                     DEFAULT_TRACK_WIDTH, MAX_LENGTH, MAX_RUN_IN, MAX_SEED,
+                                     MAX_TRACK_WIDTH, SURFACES, TRACKS, build_profile)
 from terrain_profile.obstacles import MAX_HEIGHT, MAX_TOP_LENGTH
 from terrain_profile.rim_envelope import RimEnvelope
 
@@ -57,6 +57,14 @@ class TerrainProfile(LunarSlave):
         self.parameter("obstacle.angle", 0.0, unit="rad", min=0.0, max=math.pi / 2.0,
                        description="ramp inclination, < pi/2 (0 = default: 25 deg two-side, "
                                    "40 deg one-side)")
+        self.parameter("track", 0, kind=int, min=0, max=max(TRACKS),
+                       description="the track the profile is cut along: "
+                                   + ", ".join(f"{k} {name}" for k, name in TRACKS.items())
+                                   + " (left and right: the wheel tracks of the spatial "
+                                     "rover; readme.md, 'Tracks')")
+        self.parameter("track.width", DEFAULT_TRACK_WIDTH, unit="m", min=0.0,
+                       max=MAX_TRACK_WIDTH,
+                       description="distance between the left and right tracks (> 0)")
         self.parameter("wheel.radius", 0.15, unit="m", min=0.0, max=1.0,
                        description="radius of the rigid rim whose contact plane is reported "
                                    "(the envelope of the rim over the profile); 0: the "
@@ -82,7 +90,8 @@ class TerrainProfile(LunarSlave):
     def build(self):
         self._profile = build_profile(
             self["surface"], self["seed"], self["length"], self["resolution"], self["run_in"],
-            self["obstacle.height"], self["obstacle.length"], self["obstacle.angle"])
+            self["obstacle.height"], self["obstacle.length"], self["obstacle.angle"],
+            self["track"], self["track.width"])
         self._envelope = RimEnvelope(self._profile, self["wheel.radius"])
 
     def setup(self):

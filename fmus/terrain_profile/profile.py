@@ -61,6 +61,14 @@ MAX_LENGTH = 1.0e5          # m
 MAX_RUN_IN = 1.0e4          # m
 MAX_INTERVALS = 10_000_000  # samples of run-in + section
 MAX_SEED = 2 ** 31 - 1      # FMI 2.0 Integer
+#: The tracks a profile can be cut along (section_heights).
+TRACKS = {0: "centre", 1: "left", 2: "right"}
+#: Distance between the left and right tracks [m]: rover_spatial's track.
+DEFAULT_TRACK_WIDTH = 1.0
+#: Largest track width [m] (landing_area.MAX_CUT_OFFSET on each side).
+MAX_TRACK_WIDTH = 10.0
+#: The surface whose obstacle lies under the left track only.
+ONE_SIDED = "obstacle_one_side"
 TAPER_MAX = 0.5             # m
 TAPER_FRACTION = 0.05       # of the section length
 
@@ -211,8 +219,20 @@ def taper_intervals(length, n_intervals):
     return max(1, round(taper * n_intervals / length))
 
 
-def section_heights(surface, seed, length, n_intervals, obstacle=None):
-    """Heights of the section at s_j = j length / N, j = 0 .. N (before placement).
+def section_heights(surface, seed, length, n_intervals, obstacle=None, track=0,
+                    track_width=DEFAULT_TRACK_WIDTH):
+    """Heights of the section at s_j = j length / N, j = 0 .. N (before placement), on
+    one track (:data:`TRACKS`).
+
+    The tracks: 0 the centre line (the planar rover's path); 1 and 2 the left and right
+    wheel tracks of a rover whose wheel planes are ``track_width`` apart. Left is the
+    centre line's profile on every surface but the landing area, so that a spatial rover's
+    left wheels meet what the planar rover meets. Right: on a PSD surface an independent
+    realisation of the same PSD (the seed's second phase stream: zero cross-correlation
+    between the tracks, the simplest statement of the paper, which gives one PSD per
+    surface and nothing across; synthesis.random_phases); the one-sided obstacle is not
+    under it (flat ground), the two-sided one is; on the landing area both are cuts of
+    the same generated area at y = +-track_width / 2 (landing_area.cut_profile).
 
     Parameters
     ----------
@@ -226,6 +246,10 @@ def section_heights(surface, seed, length, n_intervals, obstacle=None):
         Number of section intervals N [1].
     obstacle : Trapezoid or None
         Obstacle geometry, for the obstacle surfaces.
+    track : int
+        0 centre, 1 left, 2 right (above).
+    track_width : float
+        Distance between the left and right tracks [m] (landing area).
 
     Returns
     -------
@@ -238,15 +262,20 @@ def section_heights(surface, seed, length, n_intervals, obstacle=None):
     :mod:`terrain_profile.synthesis` (PSD surfaces), :mod:`terrain_profile.obstacles`.
     """
     dx = length / n_intervals
-    if surface == "flat":
+    if track not in TRACKS:
+        raise ValueError(f"track {track!r} is out of range: valid tracks are "
+                         + ", ".join(f"{k} {name}" for k, name in TRACKS.items()))
+    if surface == "flat" or (surface == ONE_SIDED and TRACKS[track] == "right"):
         return np.zeros(n_intervals + 1)
     if surface in obstacles.DEFAULTS:
         return obstacle.heights(np.arange(n_intervals + 1) * dx)
     if surface in psd.MODELS:
-        period = synthesis.synthesize(psd.MODELS[surface], length, n_intervals, seed)
+        stream = 1 if TRACKS[track] == "right" else 0
+        period = synthesis.synthesize(psd.MODELS[surface], length, n_intervals, seed, stream)
         raw = np.append(period, period[0])
     else:  # landing_area
-        raw = np.asarray(cut_profile(length, dx, seed), dtype=float)
+        y = {"centre": 0.0, "left": 0.5 * track_width, "right": -0.5 * track_width}
+        raw = np.asarray(cut_profile(length, dx, seed, y[TRACKS[track]]), dtype=float)
         if raw.shape != (n_intervals + 1,) or not np.all(np.isfinite(raw)):
             raise ValueError(f"landing-area cut has shape {raw.shape} or non-finite heights: "
                              f"expected {n_intervals + 1} finite heights")
@@ -362,7 +391,7 @@ class Profile:
 
 def build_profile(surface=0, seed=0, length=DEFAULT_LENGTH, resolution=DEFAULT_RESOLUTION,
                   run_in=DEFAULT_RUN_IN, obstacle_height=0.0, obstacle_length=0.0,
-                  obstacle_angle=0.0):
+                  obstacle_angle=0.0, track=0, track_width=DEFAULT_TRACK_WIDTH):
     """Build a terrain profile from the FMU's parameters.
 
     Parameters
@@ -380,6 +409,11 @@ def build_profile(surface=0, seed=0, length=DEFAULT_LENGTH, resolution=DEFAULT_R
     obstacle_height, obstacle_length, obstacle_angle : float
         Obstacle height [m], top length [m] and ramp angle [rad]; 0 = surface default.
         Checked for every surface, used by the obstacle surfaces.
+    track : int
+        The track cut (:data:`TRACKS`; :func:`section_heights`): 0 centre (default), 1
+        left, 2 right.
+    track_width : float
+        Distance between the left and right tracks [m], (0, MAX_TRACK_WIDTH].
 
     Returns
     -------
@@ -408,7 +442,11 @@ def build_profile(surface=0, seed=0, length=DEFAULT_LENGTH, resolution=DEFAULT_R
             raise ValueError(f"obstacle base length {obstacle.base_length:.4g} m exceeds the "
                              f"profile length {length:g} m: length must be >= the base "
                              "(top + 2 height / tan(angle))")
-    section = section_heights(name, int(seed), length, n_intervals, obstacle)
+    if not (math.isfinite(track_width) and 0.0 < track_width <= MAX_TRACK_WIDTH):
+        raise ValueError(f"track width {track_width!r} m is out of range: must be in "
+                         f"(0, {MAX_TRACK_WIDTH:g}] m")
+    section = section_heights(name, int(seed), length, n_intervals, obstacle, track,
+                              float(track_width))
     dx = length / n_intervals
     n_before = math.ceil(run_in / dx - 1e-9)
     heights = np.concatenate((np.zeros(n_before), section))

@@ -77,7 +77,7 @@ def harmonic_amplitudes(psd, length, n_intervals):
     return np.sqrt(2.0 * psd(n) / length)
 
 
-def random_phases(count, seed):
+def random_phases(count, seed, stream=0):
     """Independent phases phi_k ~ U[0, 2 pi) [rad].
 
     Parameters
@@ -86,6 +86,10 @@ def random_phases(count, seed):
         Number of phases [1], >= 0.
     seed : int
         Seed of ``numpy.random.default_rng`` [1], >= 0.
+    stream : int
+        0 (default): the phases of ``default_rng(seed)``; k > 0: those of
+        ``default_rng([seed, k])``, a stream independent of the first (numpy's
+        SeedSequence of the pair), for a second track of the same seed.
 
     Returns
     -------
@@ -98,10 +102,13 @@ def random_phases(count, seed):
     """
     if not (isinstance(seed, (int, np.integer)) and seed >= 0):
         raise ValueError(f"seed {seed} is out of range: must be an integer >= 0")
-    return np.random.default_rng(seed).uniform(0.0, 2.0 * math.pi, size=count)
+    if not (isinstance(stream, (int, np.integer)) and stream >= 0):
+        raise ValueError(f"phase stream {stream} is out of range: must be an integer >= 0")
+    rng = np.random.default_rng(seed if stream == 0 else [seed, stream])
+    return rng.uniform(0.0, 2.0 * math.pi, size=count)
 
 
-def synthesize(psd, length, n_intervals, seed):
+def synthesize(psd, length, n_intervals, seed, stream=0):
     """Random profile heights at x_j = j L / N, j = 0 .. N-1 (one period).
 
     Parameters
@@ -114,6 +121,9 @@ def synthesize(psd, length, n_intervals, seed):
         Number of sample intervals N [1], >= 2; spacing dx = L/N [m].
     seed : int
         Seed of the random phases [1], >= 0.
+    stream : int
+        Stream of the phases (:func:`random_phases`): 0 the seed's own, 1 an independent
+        realisation of the same PSD (the right track of the spatial rover).
 
     Returns
     -------
@@ -125,7 +135,7 @@ def synthesize(psd, length, n_intervals, seed):
     ISO 8608:2016, annex; inverse-FFT form: Da Silva (2004); module docstring.
     """
     amplitudes = harmonic_amplitudes(psd, length, n_intervals)
-    phases = random_phases(amplitudes.size, seed)
+    phases = random_phases(amplitudes.size, seed, stream)
     spectrum = np.zeros(n_intervals // 2 + 1, dtype=complex)
     spectrum[1:] = 0.5 * n_intervals * amplitudes * np.exp(1j * phases)
     if n_intervals % 2 == 0:
