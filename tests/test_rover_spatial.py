@@ -34,16 +34,16 @@ K, C, CX = 2e4, 300.0, 300.0
 H = 0.005
 
 
-def spring_load(z, vx, vz, omega, ground=0.0):
-    """The 22 load values of a wheel on a linear spring-damper ground at ``ground``:
-    Fz = K (ground + r - z) - C vz, Fx = -CX vx, with their Jacobian, expanded about the
-    wheel state itself (a Gauss-Seidel exchange)."""
+def spring_load(z, vx, vz, omega, ground=0.0, vy=0.0):
+    """The 28 load values of a wheel on a linear spring-damper ground at ``ground``:
+    Fz = K (ground + r - z) - C vz, Fx = -CX vx, Fy = -CX vy, with their Jacobian,
+    expanded about the wheel state itself (a Gauss-Seidel exchange)."""
     origin = [z, vx, vz, omega, 0.0, 0.0, 0.0]
     penetration = ground + LINKAGE.wheel_radius - z
     if penetration <= 0.0:
-        return [0.0] * 15 + origin
+        return [0.0] * 15 + origin + [0.0] * 5 + [vy]
     return ([-CX * vx, K * penetration - C * vz, 0.0, K, C, 0.0, -CX] + [0.0] * 8
-            + origin)
+            + origin + [-CX * vy, 0.0, 0.0, 0.0, -CX, vy])
 
 
 def spatial(**kwargs):
@@ -56,8 +56,8 @@ def settle(rover, grounds, seconds=10.0):
     for _ in range(round(seconds / H)):
         loads = []
         for i, ground in enumerate(grounds):
-            _, _, z, vx, _, vz, omega, _ = rover.wheel_state(i)
-            loads.append(spring_load(z, vx, vz, omega, ground))
+            _, _, z, vx, vy, vz, omega, _ = rover.wheel_state(i)
+            loads.append(spring_load(z, vx, vz, omega, ground, vy))
         rover.advance(H, loads, 0.0)
     return loads
 
@@ -87,7 +87,7 @@ def test_a_link_in_its_plane_has_the_planar_pitch_inertia_and_the_plane_body_law
 
 def test_without_ground_the_chassis_falls_at_lunar_gravity():
     rover = spatial()
-    loads = [[0.0] * 15 + [rover.wheel_state(i)[2], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+    loads = [[0.0] * 15 + [rover.wheel_state(i)[2]] + [0.0] * 12
              for i in range(len(WHEEL_NAMES))]
     for _ in range(20):
         step = rover.advance(H, loads, 0.0)
@@ -105,7 +105,7 @@ def test_static_wheel_loads_sum_to_the_weight_and_are_the_planar_sides():
     assert sum(vertical) == pytest.approx(2.0 * MASSES.side_mass * GRAVITY, rel=1e-3)
     planar = PlanarRover(LINKAGE, MASSES, DRIVE, GRAVITY, 1.0, 0.002, 10, 0.0, START_Z)
     for _ in range(2000):
-        planar_loads = [spring_load(*planar.wheel_state(i)[1:5]) for i in range(3)]
+        planar_loads = [spring_load(*planar.wheel_state(i)[1:5])[:22] for i in range(3)]
         planar.advance(H, planar_loads, 0.0)
     planar_vertical = [load[1] for load in planar_loads]
     assert vertical[:3] == pytest.approx(planar_vertical, rel=1e-4)
@@ -161,8 +161,8 @@ def test_a_restored_state_repeats_the_steps_bit_for_bit():
     def drive(steps):
         out = []
         for _ in range(steps):
-            loads = [spring_load(*(lambda s: (s[2], s[3], s[5], s[6]))(rover.wheel_state(i)))
-                     for i in range(6)]
+            loads = [spring_load(*(lambda s: (s[2], s[3], s[5], s[6], 0.0, s[4]))(
+                rover.wheel_state(i))) for i in range(6)]
             step = rover.advance(H, loads, 200.0 / 3600.0)
             out.append((step.az_mean, step.az_peak, *step.torque_mean,
                         *rover.chassis_state()))
@@ -177,9 +177,79 @@ def test_a_restored_state_repeats_the_steps_bit_for_bit():
 def test_bad_loads_name_the_expected_shape():
     rover = spatial()
     with pytest.raises(ValueError, match=f"6 wheels of {LOAD_VALUES} values"):
-        rover.advance(H, [[0.0] * 15] * 6, 0.0)
+        rover.advance(H, [[0.0] * 22] * 6, 0.0)
     with pytest.raises(ValueError, match="internal step"):
         SpatialRover(LINKAGE, MASSES, DRIVE, GRAVITY, 0.0, 0.0, START_Z)
     with pytest.raises(ValueError, match="track"):
         spatial(track=-1.0)
     assert np.isfinite(rover.chassis_state()).all()
+
+
+#: The traction ground: Fx = CT (r omega - vx), a linear slip law that lets the motors
+#: drive the rover [N.s/m].
+CT = 400.0
+
+
+def traction_load(z, vx, vz, omega, vy):
+    """spring_load with a tangential force that follows the rim's slip velocity, and
+    the moment it puts on the wheel (My = -r Fx), with their Jacobian."""
+    r = LINKAGE.wheel_radius
+    load = spring_load(z, vx, vz, omega, 0.0, vy)
+    if load[1] == 0.0:
+        return load
+    fx = CT * (r * omega - vx)
+    load[0], load[6], load[8] = fx, -CT, CT * r
+    load[2], load[12], load[14] = -r * fx, r * CT, -r * r * CT
+    return load
+
+
+def drive(rover, seconds, speed=200.0 / 3600.0):
+    for _ in range(round(seconds / H)):
+        loads = []
+        for i in range(6):
+            _, _, z, vx, vy, vz, omega, _ = rover.wheel_state(i)
+            loads.append(traction_load(z, vx, vz, omega, vy))
+        rover.advance(H, loads, speed)
+
+
+def test_the_drive_reaches_the_commanded_speed_straight_ahead():
+    from rover_planar.multibody import SpeedControl
+    rover = spatial(speed_control=SpeedControl(kp=0.2, ki=0.5, slip_max=0.5))
+    settle(rover, [0.0] * 6, seconds=2.0)
+    drive(rover, 20.0)
+    assert rover.forward_speed() == pytest.approx(200.0 / 3600.0, rel=0.02)
+    x, y, *_, yaw = rover.chassis_state()
+    assert abs(y) < 1e-9 and abs(yaw) < 1e-9
+
+
+def yawed(rover, angle):
+    state = rover.get_state()
+    state["qpos"][3:7] = [math.cos(angle / 2), 0.0, 0.0, math.sin(angle / 2)]
+    rover.set_state(state)
+
+
+@pytest.mark.parametrize("gain, turns_back", [(1.0, True), (0.0, False)])
+def test_the_heading_loop_turns_a_yawed_rover_back(gain, turns_back):
+    rover = spatial(heading_gain=gain)
+    settle(rover, [0.0] * 6, seconds=2.0)
+    yawed(rover, 0.05)
+    settle(rover, [0.0] * 6, seconds=1.0)
+    drive(rover, 10.0)
+    yaw = rover.chassis_state()[8]
+    if turns_back:
+        assert yaw < 0.5 * 0.05
+    else:
+        assert yaw == pytest.approx(0.05, rel=0.05)
+
+
+def test_the_soil_resists_a_side_slip():
+    """A rover set sliding sideways at 5 cm/s on level ground: the lateral force brings
+    it to rest (about m / (6 CX) = 0.07 s)."""
+    rover = spatial()
+    settle(rover, [0.0] * 6, seconds=2.0)
+    state = rover.get_state()
+    state["qvel"][1] = 0.05
+    rover.set_state(state)
+    settle(rover, [0.0] * 6, seconds=1.0)
+    assert abs(rover.chassis_state()[4]) < 1e-4
+    assert 0.0 < rover.chassis_state()[1] < 0.05 * 0.2

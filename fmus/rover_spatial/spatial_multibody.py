@@ -7,9 +7,22 @@ rockers). Each wheel gets, per communication step, the load values rover_planar 
 the expansion point and the soil's two-slope law), applied inside every internal step by
 the same first-order expansion (wheel_load.linearized_wheel_load, one shared module) and
 the same motors (drive.WheelSpeedPI: PI on the wheel's spin relative to its link, the
-soil moment's slope implicit; drive.VehicleSpeedPI on the chassis forward speed). The
-load acts in the wheel's plane: a force (Fx, 0, Fz) in world axes at the wheel centre and
-the moment My about the wheel's axle.
+soil moment's slope implicit; drive.VehicleSpeedPI on the chassis forward speed), and
+with them the lateral soil force (wheel_soil.lateral) by its own first-order expansion
+(:func:`lateral_wheel_load`).
+
+The wheel's frame: its axle a (the wheel body's y axis), its forward direction
+f = a x z / |a x z| (horizontal) and its lateral direction l = z x f (horizontal, to the
+left). The soil model sees the wheel centre's velocity along f (vx), along l (vy) and
+along the world z (vz); the load acts as Fx f + Fy l + Fz z at the wheel centre and the
+moment My about a.
+
+Heading: a skid-steered rover holds its heading by the difference of its sides' wheel
+speeds. The wheels' rim speed reference is u + k_psi psi b / 2 on the left and
+u - k_psi psi b / 2 on the right (u the speed loop's, psi the chassis yaw from the +x
+direction of travel, b the track, k_psi = ``heading_gain`` [1/s], a proportional yaw
+loop: our choice, slow against the wheels' spin loops), so that a yaw to the left
+speeds the left wheels up and turns the rover back.
 
 Integration: MuJoCo's semi-implicit Euler (velocities first, then positions with the new
 velocities), so a load evaluated at the positions at the start of an internal step makes
@@ -38,8 +51,15 @@ from rover_spatial.wheel_load import (LOAD_SIZE, linearized_wheel_load,
 #: Speed bound [m/s] (rover_planar.multibody.SPEED_LIMIT: 90 times 200 m/h).
 SPEED_LIMIT = 5.0
 #: Load values per wheel: the contract's 15, the expansion point (z0, vx0, vz0,
-#: omega0) and the two-slope law (kz_unload, kz_yield, yield_dz).
-LOAD_VALUES = LOAD_SIZE + 7
+#: omega0), the two-slope law (kz_unload, kz_yield, yield_dz), then the lateral force
+#: Fy, its Jacobian dFy/dz, dFy/dvx, dFy/dvz, dFy/dvy and the lateral velocity vy0 it
+#: was evaluated at (wheel_soil.lateral).
+PLANAR_VALUES = LOAD_SIZE + 7
+LOAD_VALUES = PLANAR_VALUES + 6
+#: Default heading gain k_psi [1/s] (module docstring): our choice.
+DEFAULT_HEADING_GAIN = 1.0
+#: Lateral side of each wheel (WHEEL_NAMES order): +1 left, -1 right.
+SIDE_SIGNS = tuple(1.0 if name.endswith("left") else -1.0 for name in WHEEL_NAMES)
 #: The body that carries each wheel's motor (WHEEL_NAMES order).
 CARRIERS = tuple(("rocker_" if name.startswith("front") else "bogie_") + name.split("_")[1]
                  for name in WHEEL_NAMES)
@@ -65,6 +85,50 @@ class SpatialStep:
     az_mean: float
     az_peak: float
     torque_mean: list
+
+
+def lateral_wheel_load(lateral, dz, dvx, dvz, dvy):
+    """Lateral soil force on a wheel at an instant inside the communication step: the
+    first-order expansion Fy = Fy0 + dFy/dz dz + dFy/dvx dvx + dFy/dvz dvz + dFy/dvy dvy
+    of the soil's lateral force about the expansion point (docs/architecture.md, as
+    wheel_load.linearized_wheel_load for Fx, Fz, My).
+
+    Parameters
+    ----------
+    lateral : sequence of 5 floats
+        Fy0 [N], dFy/dz [N/m], dFy/dvx, dFy/dvz, dFy/dvy [N.s/m] (wheel_soil.lateral).
+    dz : float
+        Wheel centre height now minus at the expansion point [m].
+    dvx, dvz, dvy : float
+        Wheel centre velocity (forward, vertical, lateral) now minus at the expansion
+        point [m/s].
+
+    Returns
+    -------
+    float
+        Fy [N], positive to the wheel's left.
+    """
+    fy0, fy_z, fy_vx, fy_vz, fy_vy = lateral
+    return fy0 + fy_z * dz + fy_vx * dvx + fy_vz * dvz + fy_vy * dvy
+
+
+def wheel_frame(axle):
+    """The wheel's forward and lateral directions (module docstring) from its axle.
+
+    Parameters
+    ----------
+    axle : sequence of 3 floats
+        The wheel's y axis in world axes, a unit vector not vertical.
+
+    Returns
+    -------
+    forward, lateral : tuple of 3 floats
+        f = a x z / |a x z| and l = z x f, both horizontal unit vectors.
+    """
+    ax, ay, _ = axle
+    norm = math.hypot(ax, ay)
+    forward = (ay / norm, -ax / norm, 0.0)
+    return forward, (-forward[1], forward[0], 0.0)
 
 
 def euler_angles(quaternion):
@@ -117,12 +181,19 @@ class SpatialRover:
         speed_command / wheel radius.
     track, chassis_width : float
         spatial_model's choices [m].
+    heading_gain : float
+        k_psi of the heading loop [1/s], >= 0 (0: no heading loop).
     """
 
     def __init__(self, linkage, masses, drive, gravity, dt_max, x_rear, z_axle,
-                 speed_control=None, track=DEFAULT_TRACK, chassis_width=DEFAULT_CHASSIS_WIDTH):
+                 speed_control=None, track=DEFAULT_TRACK, chassis_width=DEFAULT_CHASSIS_WIDTH,
+                 heading_gain=DEFAULT_HEADING_GAIN):
         if not (math.isfinite(dt_max) and dt_max > 0.0):
             raise ValueError(f"internal step {dt_max} s is out of range: must be > 0")
+        if not (math.isfinite(heading_gain) and heading_gain >= 0.0):
+            raise ValueError(f"heading gain {heading_gain} 1/s is out of range: must be >= 0")
+        self.track = track
+        self.heading_gain = heading_gain
         self.linkage = linkage
         self.masses = masses
         self.dt_max = dt_max
@@ -193,16 +264,19 @@ class SpatialRover:
         model, data = self.model, self.data
         model.opt.timestep = dt
         if self.speed_loop is None:
-            omega_ref = speed_command / self.radius
+            rim = speed_command
         else:  # sampled at the communication point, held over the step
-            omega_ref = self.speed_loop.rim_speed(speed_command, self.forward_speed(),
-                                                  h) / self.radius
+            rim = self.speed_loop.rim_speed(speed_command, self.forward_speed(), h)
+        # the heading loop (module docstring), sampled with it
+        turn = self.heading_gain * euler_angles(data.qpos[3:7])[2] * 0.5 * self.track
         stations = []
         for k, load in enumerate(loads):
             values = tuple(map(float, load))
             stations.append((self._wheels[k], self._wheel_dof[k], self.controllers[k].step,
+                             (rim + SIDE_SIGNS[k] * turn) / self.radius,
                              values[:LOAD_SIZE], values[LOAD_SIZE:LOAD_SIZE + 4],
-                             values[LOAD_SIZE + 4:]))
+                             values[LOAD_SIZE + 4:PLANAR_VALUES],
+                             values[PLANAR_VALUES:PLANAR_VALUES + 5], values[-1]))
         lowest = [0.0] * len(WHEEL_NAMES)
         sums = [0.0] * len(WHEEL_NAMES)
         velocity = self._velocity
@@ -210,21 +284,27 @@ class SpatialRover:
         peak = 0.0
         for _ in range(n):
             mujoco.mj_step1(model, data)
-            for k, (wheel, dof, drive, load, origin, soil) in enumerate(stations):
+            for k, (wheel, dof, drive, omega_ref, load, origin, soil, lateral,
+                    vy0) in enumerate(stations):
                 z0, vx0, vz0, omega0 = origin
                 mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, wheel,
                                          velocity, 0)
                 axle = data.xmat[wheel, 1::3]  # the wheel's y axis in world axes
+                (fx_, fy_, _), (lx_, ly_, _) = wheel_frame(axle)
                 spin = float(velocity[0] * axle[0] + velocity[1] * axle[1]
                              + velocity[2] * axle[2])
+                vx = float(velocity[3] * fx_ + velocity[4] * fy_)
+                vy = float(velocity[3] * lx_ + velocity[4] * ly_)
+                vz = float(velocity[5])
                 dz = float(data.xpos[wheel, 2]) - z0
                 fx, fz, my, slope = linearized_wheel_load(
-                    load, dz, float(velocity[3]) - vx0, float(velocity[5]) - vz0,
-                    spin - omega0, soil, lowest[k])
+                    load, dz, vx - vx0, vz - vz0, spin - omega0, soil, lowest[k])
+                fy = (0.0 if fx == fz == my == slope == 0.0 else
+                      lateral_wheel_load(lateral, dz, vx - vx0, vz - vz0, vy - vy0))
                 if dz < lowest[k]:
                     lowest[k] = dz
                 tau, my = drive(omega_ref, float(data.qvel[dof]), my, slope, dt)
-                data.xfrc_applied[wheel, :3] = (fx, 0.0, fz)
+                data.xfrc_applied[wheel, :3] = (fx * fx_ + fy * lx_, fx * fy_ + fy * ly_, fz)
                 data.xfrc_applied[wheel, 3:] = my * axle
                 data.qfrc_applied[dof] = tau
                 sums[k] += tau
@@ -272,21 +352,24 @@ class SpatialRover:
         Returns
         -------
         tuple of float
-            x, y, z [m] of the wheel centre, vx, vy, vz [m/s], omega [rad/s] (spin about
-            its axle relative to the world, positive forward rolling), angle [rad] (its
-            rotation: the joint angle plus the carrier's rotation about y, positive
-            forward rolling).
+            x, y, z [m] of the wheel centre; vx, vy [m/s], its velocity along the wheel's
+            forward and lateral directions (:func:`wheel_frame`), vz [m/s] the vertical
+            one; omega [rad/s] (spin about its axle relative to the world, positive
+            forward rolling); angle [rad] (its rotation: the joint angle plus the
+            carrier's rotation about y, positive forward rolling).
         """
         model, data = self.model, self.data
         wheel = self._wheels[i]
         velocity = np.zeros(6)
         mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, wheel, velocity, 0)
         axle = data.xmat[wheel, 1::3]
+        forward, lateral = wheel_frame(axle)
         carrier = data.xmat[self._carriers[i]]
         carrier_angle = math.atan2(carrier[2], carrier[8])  # rotation about y: R02, R22
         x, y, z = map(float, data.xpos[wheel])
-        return (x, y, z, float(velocity[3]), float(velocity[4]), float(velocity[5]),
-                float(np.dot(velocity[:3], axle)),
+        return (x, y, z, float(velocity[3] * forward[0] + velocity[4] * forward[1]),
+                float(velocity[3] * lateral[0] + velocity[4] * lateral[1]),
+                float(velocity[5]), float(np.dot(velocity[:3], axle)),
                 float(data.qpos[self._wheel_qpos[i]]) + carrier_angle)
 
     def chassis_state(self):
