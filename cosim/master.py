@@ -570,7 +570,6 @@ def simulate(case, backend=None, progress=None, max_time=None, record=None):
 def _run(case, handles, params, progress, max_time, record):
     terrain, rover = handles["terrain"], handles["rover"]
     wheels = [handles[f"wheel{i}"] for i in WHEELS]
-    h = case.step
 
     # setters and getters, created once; the rover's outputs in one call: first those
     # recorded as they come (ROVER_RECORD, ROVER_QUERY), then the wheel states
@@ -638,12 +637,38 @@ def _run(case, handles, params, progress, max_time, record):
         raise ValueError(f"{exc.instance} rejected its parameters: "
                          f"{'; '.join(exc.messages) or 'no log message'}") from None
 
+    # One communication step: its calls up to the end test and after it, each (kind,
+    # handle, variables, the line's indices of their values), made from C where the
+    # handles are FMUs' (_CompiledSteps), else by the Python loop (_python_calls).
+    before = ([("get", rover, ROVER_RECORD + ROVER_QUERY + ROVER_WHEEL, rover_out),
+               ("set", terrain, tuple(f"x[{i}]" for i in WHEELS), query),
+               ("step", terrain), ("get", terrain, TERRAIN_OUT, ground_out)]
+              + [("set", w, WHEEL_INPUTS, gather) for w, gather in zip(wheels, wheel_gather)]
+              + [call for j, (w, out) in enumerate(zip(wheels, wheel_out))
+                 for call in ([("set", w, WHEEL_LEAD, lead_gather[j - 1])] if j else [])
+                 + [("step", w), ("get", w, WHEEL_GOT, out)]])
+    after = [("set", rover, ROVER_INPUTS, forces_gather), ("step", rover)]
+    return run_loop(case, terrain, line, before, after, columns=record_columns(),
+                    record_pick=record_pick, rear_x=rear_x, progress=progress,
+                    max_time=max_time, record=record)
+
+
+def run_loop(case, terrain, line, before, after, columns, record_pick, rear_x, progress,
+             max_time, record):
+    """The run after its initialization: the communication steps of ``before`` (up to
+    the end test) and ``after`` (as _run lists them) until the rear wheel, whose x is
+    the record line's ``rear_x``, passes the end of the profile of ``terrain`` (its
+    run_in and length), or ``max_time``; the record gets the columns ``columns`` ("time"
+    first), the line's ``record_pick`` after the time. ``line``: the initialization's
+    record line (where the rear wheel starts). Shared by the planar system and the
+    spatial one (cosim.spatial)."""
+    h = case.step
+    width = line.size
     run_in, length = (float(v) for v in terrain.getter(("run_in", "length"))())
     start, end = run_in, run_in + length
     if max_time is None:
         max_time = time_limit(case, float(line[rear_x]))
     n_max = int(math.ceil(max_time / h))
-    columns = record_columns()
     # the record's lines, a chunk of them at a time: line k is raw[k - given], where
     # ``given`` lines have gone to the record
     raw = np.empty((min(RECORD_CHUNK, n_max + 1), width))
@@ -666,17 +691,6 @@ def _run(case, handles, params, progress, max_time, record):
         record.close()
         return Result(case, columns, record.data, start, end, complete, record.stats)
 
-    # One communication step: its calls up to the end test and after it, each (kind,
-    # handle, variables, the line's indices of their values), made from C where the
-    # handles are FMUs' (_CompiledSteps), else by the Python loop (_python_calls).
-    before = ([("get", rover, ROVER_RECORD + ROVER_QUERY + ROVER_WHEEL, rover_out),
-               ("set", terrain, tuple(f"x[{i}]" for i in WHEELS), query),
-               ("step", terrain), ("get", terrain, TERRAIN_OUT, ground_out)]
-              + [("set", w, WHEEL_INPUTS, gather) for w, gather in zip(wheels, wheel_gather)]
-              + [call for j, (w, out) in enumerate(zip(wheels, wheel_out))
-                 for call in ([("set", w, WHEEL_LEAD, lead_gather[j - 1])] if j else [])
-                 + [("step", w), ("get", w, WHEEL_GOT, out)]])
-    after = [("set", rover, ROVER_INPUTS, forces_gather), ("step", rover)]
     compiled = _CompiledSteps.create(before, after, raw, rear_x, end, h, n_max)
 
     rows = 0

@@ -18,7 +18,7 @@ def synthetic_result(omega, order=1):
     columns = ["time", "rover.chassis.vx", "rover.chassis.az"]
     data = [np.arange(n) * DT, np.full(n, 200.0 * master.MPH),
             0.01 * np.sin(2 * np.pi * 2.6 * np.arange(n) * DT)]
-    for i in run_summary.WHEELS:
+    for i in master.WHEELS:
         columns += [f"rover.wheel[{i}].omega", f"wheel{i}.contact_radius",
                     f"wheel{i}.stiffness", f"wheel{i}.unload.stiffness",
                     f"wheel{i}.normal_force"]

@@ -13,7 +13,8 @@ from lxml import etree
 from cosim.build import ensure_fmu
 from cosim.fmi_host import FmuCallError, FmuInstance
 from rover_planar.linkage import Linkage
-from rover_planar.multibody import Drive, MassModel, PlanarRover
+from rover_planar.multibody import PlanarRover
+from rover_planar.rover_types import Drive, MassModel
 from rover_planar.RoverPlanar import SPEED_200_M_PER_H
 from rover_planar_standin import StandInGround, drive, make_rover
 

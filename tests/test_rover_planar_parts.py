@@ -7,9 +7,9 @@ import pytest
 
 from rover_planar.drive import VehicleSpeedPI, WheelSpeedPI
 from rover_planar.linkage import Linkage, box_pitch_inertia, two_bar_link
-from rover_planar.multibody import (MIN_INTERNAL_STEP, Drive, MassModel, PlanarRover,
-                                    substep_count)
-from rover_planar.wheel_load import linearized_wheel_load
+from rover_planar.multibody import PlanarRover
+from rover_planar.rover_types import Drive, MassModel
+from rover_planar.wheel_load import MIN_INTERNAL_STEP, linearized_wheel_load, substep_count
 
 DEFAULT_LINKAGE = dict(wheel_radius=0.15, rocker_front=0.5, rocker_rear=0.25,
                        rocker_pivot_height=0.25, bogie_front=0.25, bogie_rear=0.25,

@@ -13,7 +13,8 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "fmus"))
 
 from rover_planar.linkage import Linkage, two_bar_link  # noqa: E402
-from rover_planar.multibody import Drive, MassModel, PlanarRover  # noqa: E402
+from rover_planar.multibody import PlanarRover  # noqa: E402
+from rover_planar.rover_types import Drive, MassModel, SpeedControl  # noqa: E402
 from rover_spatial.spatial_model import (DEFAULT_TRACK, WHEEL_NAMES, box_inertia,  # noqa: E402
                                          planar_link_inertia)
 from rover_spatial.spatial_multibody import (LOAD_VALUES, SpatialRover,  # noqa: E402
@@ -213,7 +214,6 @@ def drive(rover, seconds, speed=200.0 / 3600.0):
 
 
 def test_the_drive_reaches_the_commanded_speed_straight_ahead():
-    from rover_planar.multibody import SpeedControl
     rover = spatial(speed_control=SpeedControl(kp=0.2, ki=0.5, slip_max=0.5))
     settle(rover, [0.0] * 6, seconds=2.0)
     drive(rover, 20.0)

@@ -81,11 +81,12 @@ def test_traces_of_a_long_run_keep_every_bins_extremes():
     rng = np.random.default_rng(7)
     n = 10_000
     columns = {"time": np.arange(n) * 0.1}
-    for x, y in stats.TRACES.values():
+    names = stats.traces_of((1, 2, 3))
+    for x, y in names.values():
         columns.setdefault(x, np.sort(rng.normal(size=n)))
         columns.setdefault(y, rng.normal(size=n))
-    short = stats.Traces(n, bins=n)            # every row
-    long = stats.Traces(n, bins=64)            # 157 rows a bin
+    short = stats.Traces(n, names, bins=n)     # every row
+    long = stats.Traces(n, names, bins=64)     # 157 rows a bin
     for start in range(0, n, 999):
         part = {c: v[start:start + 999].copy() for c, v in columns.items()}
         short.add(part)

@@ -13,8 +13,7 @@ import numpy as np
 from cosim import analysis
 from cosim.outputs import PLOTS
 from cosim.outputs.png_file import write_png
-from cosim.outputs.run_summary import WHEELS, analysis_window, run_stats
-from cosim.outputs.stats import TRACES
+from cosim.outputs.run_summary import analysis_window, run_stats
 
 #: Resolution of the PNGs [dots per inch]; a 9 in wide figure is 990 pixels wide.
 PLOT_DPI = 110
@@ -139,7 +138,7 @@ def write_plots(result, figures, folder, names=PLOTS, blanks=None):
 
     def profile():
         fig, ax = figure("profile.png")
-        for i in WHEELS:
+        for i in run.wheels:
             x, height = run.traces[f"height[{i}]"]
             ax.plot(x, height * 1e3, lw=0.8, label=f"ground under wheel {i}")
         ax.set(xlabel="x [m]", ylabel="height [mm]",
@@ -149,7 +148,7 @@ def write_plots(result, figures, folder, names=PLOTS, blanks=None):
 
     def forces():
         fig, axes = figure("forces.png")
-        for i in WHEELS:
+        for i in run.wheels:
             axes[0].plot(*run.traces[f"force.z[{i}]"], lw=0.6, label=f"wheel {i}")
             axes[1].plot(*run.traces[f"force.x[{i}]"], lw=0.6, label=f"wheel {i}")
         axes[0].set(ylabel="Fz [N]", title=f"soil forces on the wheels, {title}")
@@ -216,7 +215,7 @@ def _environment_curves(stats):
 class PlotRecord:
     """What :func:`write_plots` draws of a run (a cosim.master.Result), from its RunStats
     (run_stats): the case's surface, speed and seed, the plotted traces ({name of
-    cosim.outputs.stats.TRACES: (x, y)}, every row of a run of up to 2 PLOT_BINS rows,
+    cosim.outputs.stats.traces_of: (x, y)}, every row of a run of up to 2 PLOT_BINS rows,
     else min/max per bin), the analysis window's first and last time [s] and the
     centroid acceleration's amplitude spectrum. A class of this module, so that the
     processes of :class:`PlotProcess` unpickle a run without importing cosim.master
@@ -230,7 +229,8 @@ class PlotRecord:
                              "for a run without plots)")
         case = result.case
         self.case = SimpleNamespace(surface=case.surface, speed=case.speed, seed=case.seed)
-        self.traces = {name: stats.traces.trace(name) for name in TRACES}
+        self.traces = {name: stats.traces.trace(name) for name in stats.traces.names}
+        self.wheels = stats.wheels
         self.window = (stats.window_start, stats.window_end)
         self.spectrum = stats.spectra["rover.chassis.az"].amplitude()
 

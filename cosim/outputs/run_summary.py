@@ -23,9 +23,7 @@ import numpy as np
 from cosim import analysis, vibration
 from cosim.outputs import PLOTS
 from cosim.outputs.staging import check_name, check_own_folder
-from cosim.outputs.stats import AXES, RECORD_CHUNK, SRS_Q, RunStats
-
-WHEELS = (1, 2, 3)
+from cosim.outputs.stats import AXES, RECORD_CHUNK, SRS_Q, RunStats, wheels_of
 
 
 #: What a run writes into its folder, by name (run.py --outputs, experiment specs).
@@ -72,8 +70,8 @@ def _setting(case, instances, variable, default):
     return default
 
 
-def vane_heights(case):
-    """Each wheel's vane height [m], None for a smooth rim: the ``vane.height`` setting
+def vane_heights(case, wheels):
+    """Each of ``wheels``' vane height [m], None for a smooth rim: the ``vane.height`` setting
     (wheel<i>, then wheels) or the FMU's default; a rim with ``vane.count`` 0 has none.
     Sinking deeper than it, the collar rim would bear on the soil, which the wheel-soil
     model leaves out (fmus/wheel_soil/readme.md, "Errors and limits")."""
@@ -82,7 +80,7 @@ def vane_heights(case):
     geometry = {field: start for field, start, *_ in
                 source_attribute("wheel_soil.geometry", "GEOMETRY")}
     heights = []
-    for i in WHEELS:
+    for i in wheels:
         instances = [f"wheel{i}", "wheels"]
         smooth = _setting(case, instances, "vane.count", geometry["vane_count"]) == 0
         heights.append(None if smooth else
@@ -96,8 +94,8 @@ def new_stats(case, columns, n_max, profile_start, traces=True):
     mount points (cosim.master.mount_points), where it names any."""
     from cosim.master import mount_points
 
-    return RunStats(columns, case.step, profile_start, vane_heights(case), n_max, PEAK_WINDOW,
-                    traces, mount_points(case))
+    return RunStats(columns, case.step, profile_start, vane_heights(case, wheels_of(columns)),
+                    n_max, PEAK_WINDOW, traces, mount_points(case))
 
 
 def run_stats(result):
@@ -136,20 +134,20 @@ def spectrum_figures(case, stats, f, amp):
     wheels = ["wheel1", "wheels"]
     count = _setting(case, wheels, "vane.count",
                      next(start for field, start, *_ in geometry if field == "vane_count"))
-    omega = np.mean([stats.mean(f"rover.wheel[{i}].omega") for i in WHEELS])
+    omega = np.mean([stats.mean(f"rover.wheel[{i}].omega") for i in stats.wheels])
     passing_hz = float(omega * count / (2.0 * np.pi))
     order = 1
     if passing_hz > 0.0 and all(high > low for low, high in stats.radius_range.values()):
         tallest = np.mean([analysis.dominant_frequency(
-            *stats.spectra[f"wheel{i}.contact_radius"].amplitude()) for i in WHEELS])
+            *stats.spectra[f"wheel{i}.contact_radius"].amplitude()) for i in stats.wheels])
         order = max(1, round(tallest / passing_hz))
     vane_hz = order * passing_hz
     # the soil's spring: where it remembers, the elastic slope the wheel bounces on
     # (unload.stiffness, issue 24), else the Bekker slope
-    unload = np.mean([stats.mean(f"wheel{i}.unload.stiffness") for i in WHEELS])
+    unload = np.mean([stats.mean(f"wheel{i}.unload.stiffness") for i in stats.wheels])
     stiffness = unload if unload > 0.0 else np.mean(
-        [stats.mean(f"wheel{i}.stiffness") for i in WHEELS])
-    load = np.mean([stats.mean(f"wheel{i}.normal_force") for i in WHEELS])
+        [stats.mean(f"wheel{i}.stiffness") for i in stats.wheels])
+    load = np.mean([stats.mean(f"wheel{i}.normal_force") for i in stats.wheels])
     # undefined (nan) without a positive stiffness and load: no spring to bounce on
     bounce_hz = (float(np.sqrt(stiffness * LUNAR_GRAVITY / load) / (2.0 * np.pi))
                  if stiffness > 0.0 and load > 0.0 else math.nan)
@@ -228,9 +226,9 @@ def summary(result, record=None, test_level=None):
         "mean_speed_m_per_h": float(stats.mean("rover.chassis.vx") * 3600.0),
         "max_sinkage_m": stats.max_sinkage,
         "sinkage_past_vanes_s": float(stats.deep_rows * result.case.step),
-        "mean_slip": float(np.mean([stats.mean(f"wheel{i}.slip") for i in WHEELS])),
+        "mean_slip": float(np.mean([stats.mean(f"wheel{i}.slip") for i in stats.wheels])),
         "mean_drawbar_pull_n": float(np.mean([stats.mean(f"wheel{i}.drawbar_pull")
-                                              for i in WHEELS])),
+                                              for i in stats.wheels])),
         "spectrum": {**spectrum_figures(result.case, stats, f, amp),
                      "method": ("whole window" if az.whole else
                                 f"Welch, {az.segments} Hann segments of {az.segment} "

@@ -17,12 +17,12 @@ chunk is added here and may then be dropped. What is kept:
   2 PLOT_BINS rows, beyond it per bin of rows the minimum and the maximum.
 """
 import math
+import re
 
 import numpy as np
 
 from cosim import analysis, vibration
 
-WHEELS = (1, 2, 3)
 #: Rows of the record a run holds at once: the master hands its record over in chunks
 #: of this many rows (cosim.master; 8192 lines of 130 values: 8.5 MB), and
 #: cosim.outputs.run_summary.run_stats adds a kept record in the same chunks, so that
@@ -34,17 +34,29 @@ SPECTRUM_SEGMENT = 2 ** 20
 #: Bins of a plotted trace of a long run (2 points each: its minimum and maximum); a run
 #: of at most 2 PLOT_BINS rows is plotted with every row.
 PLOT_BINS = 2 ** 17
-#: The plotted traces: name -> (x column, y column).
-TRACES = {"az_peak": ("time", "rover.chassis.az_peak"),
-          "az": ("time", "rover.chassis.az"),
-          **{f"height[{i}]": (f"rover.query[{i}].x", f"terrain.height[{i}]") for i in WHEELS},
-          **{f"force.z[{i}]": ("time", f"wheel{i}.force.z") for i in WHEELS},
-          **{f"force.x[{i}]": ("time", f"wheel{i}.force.x") for i in WHEELS}}
-#: Columns whose mean over the analysis window the summary uses.
-MEANS = (("rover.chassis.vx",)
-         + tuple(f"wheel{i}.{n}" for n in ("slip", "drawbar_pull", "normal_force",
-                                           "stiffness", "unload.stiffness") for i in WHEELS)
-         + tuple(f"rover.wheel[{i}].omega" for i in WHEELS))
+def wheels_of(columns):
+    """The wheels i whose soil forces a record holds (its columns ``wheel<i>.force.z``):
+    1, 2, 3 for the planar rover (cosim.master), 1 to 6 for the spatial one
+    (cosim.spatial)."""
+    return tuple(sorted(int(c[len("wheel"):-len(".force.z")]) for c in columns
+                        if re.fullmatch(r"wheel\d+\.force\.z", c)))
+
+
+def traces_of(wheels):
+    """The plotted traces of a run with ``wheels``: name -> (x column, y column)."""
+    return {"az_peak": ("time", "rover.chassis.az_peak"),
+            "az": ("time", "rover.chassis.az"),
+            **{f"height[{i}]": (f"rover.query[{i}].x", f"terrain.height[{i}]") for i in wheels},
+            **{f"force.z[{i}]": ("time", f"wheel{i}.force.z") for i in wheels},
+            **{f"force.x[{i}]": ("time", f"wheel{i}.force.x") for i in wheels}}
+
+
+def means_of(wheels):
+    """Columns whose mean over the analysis window the summary uses, for ``wheels``."""
+    return (("rover.chassis.vx",)
+            + tuple(f"wheel{i}.{n}" for n in ("slip", "drawbar_pull", "normal_force",
+                                              "stiffness", "unload.stiffness") for i in wheels)
+            + tuple(f"rover.wheel[{i}].omega" for i in wheels))
 
 
 class Spectrum:
@@ -155,22 +167,24 @@ class WindowMeans:
 
 
 class Traces:
-    """The plotted traces (TRACES) of a run of at most ``n_max`` rows: every row where
+    """The plotted traces ``names`` (traces_of) of a run of at most ``n_max`` rows: every
+    row where
     n_max <= 2 ``bins`` (default PLOT_BINS), else, per bin of ``bin_rows`` =
     ceil(n_max / bins) rows,
     the row of the trace's minimum and that of its maximum, in their order (min/max
     decimation: every extreme of the trace is drawn)."""
 
-    def __init__(self, n_max, bins=None):
+    def __init__(self, n_max, names, bins=None):
         bins = PLOT_BINS if bins is None else bins
         self.bin_rows = 1 if n_max <= 2 * bins else int(math.ceil(n_max / bins))
-        self._parts = {name: ([], []) for name in TRACES}
+        self.names = dict(names)
+        self._parts = {name: ([], []) for name in self.names}
         self._carry = None
 
     def add(self, columns):
         """Add rows: ``columns`` {column name: values}."""
         if self.bin_rows == 1:
-            for name, (x, y) in TRACES.items():
+            for name, (x, y) in self.names.items():
                 self._parts[name][0].append(columns[x])
                 self._parts[name][1].append(columns[y])
             return
@@ -183,7 +197,7 @@ class Traces:
 
     def _reduce(self, columns, bin_rows=None):
         b = bin_rows or self.bin_rows
-        for name, (x_name, y_name) in TRACES.items():
+        for name, (x_name, y_name) in self.names.items():
             x, y = columns[x_name], columns[y_name]
             if y.size == 0:
                 continue
@@ -203,7 +217,7 @@ class Traces:
             self._carry = None
 
     def trace(self, name):
-        """(x, y) of the trace ``name`` (of TRACES)."""
+        """(x, y) of the trace ``name`` (of :attr:`names`)."""
         xs, ys = self._parts[name]
         return (np.concatenate(xs) if xs else np.empty(0),
                 np.concatenate(ys) if ys else np.empty(0))
@@ -301,13 +315,15 @@ class RunStats:
         self.peak_az = 0.0
         self._sum_az2 = 0.0
         self.window_means = WindowMeans(step, peak_window)
+        #: The record's wheels (wheels_of).
+        self.wheels = wheels_of(self.columns)
         self.spectra = {name: Spectrum(step) for name in
-                        ["rover.chassis.az"] + [f"wheel{i}.contact_radius" for i in WHEELS]}
-        self._sums = dict.fromkeys(MEANS, 0.0)
-        self.radius_range = {i: [math.inf, -math.inf] for i in WHEELS}
+                        ["rover.chassis.az"] + [f"wheel{i}.contact_radius" for i in self.wheels]}
+        self._sums = dict.fromkeys(means_of(self.wheels), 0.0)
+        self.radius_range = {i: [math.inf, -math.inf] for i in self.wheels}
         self.max_sinkage = -math.inf
         self.deep_rows = 0
-        self.traces = Traces(n_max) if traces else None
+        self.traces = Traces(n_max, traces_of(self.wheels)) if traces else None
         self.environment = Environment(list(mounts), step) if mounts else None
 
     def add(self, chunk):
@@ -319,7 +335,7 @@ class RunStats:
         self.last_time = float(col["time"][-1])
         if self.traces is not None:  # copies: the master reuses the chunk's memory
             self.traces.add({c: col[c].copy()
-                             for c in {c for pair in TRACES.values() for c in pair}})
+                             for c in {c for pair in self.traces.names.values() for c in pair}})
         front = col["rover.query[1].x"]
         self.front_x_max = max(self.front_x_max, float(front.max()))
         mask = front >= self.profile_start
@@ -336,10 +352,10 @@ class RunStats:
         self.window_means.add(t, az)
         for name, spectrum in self.spectra.items():
             spectrum.add(col[name][mask])
-        for name in MEANS:
+        for name in self._sums:
             self._sums[name] += float(np.sum(col[name][mask]))
         deep = np.zeros(t.size, dtype=bool)
-        for i, height in zip(WHEELS, self.vane_heights):
+        for i, height in zip(self.wheels, self.vane_heights):
             radius = col[f"wheel{i}.contact_radius"][mask]
             low, high = self.radius_range[i]
             self.radius_range[i] = [min(low, float(radius.min())), max(high, float(radius.max()))]
@@ -358,7 +374,7 @@ class RunStats:
         return self
 
     def mean(self, name):
-        """Mean of the column ``name`` (of MEANS) over the analysis window."""
+        """Mean of the column ``name`` (of means_of) over the analysis window."""
         return self._sums[name] / self.window_rows
 
     @property

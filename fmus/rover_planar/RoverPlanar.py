@@ -11,12 +11,12 @@ from pythonfmu import Fmi2Slave  # noqa: F401  (pythonfmu looks for it)
 from rover_planar.fmi_support import DiscardStep, LunarSlave, NativeStep
 from rover_planar.linkage import Linkage
 from rover_planar.mounts import MOUNTS
-from rover_planar.multibody import (TINY_STEP, BlowUp, Drive, MassModel, PlanarRover,
-                                   SpeedControl)
+from rover_planar.multibody import TINY_STEP, BlowUp, PlanarRover
 from rover_planar.rover_interface import (CONTROL, GEOMETRY, LOAD_INPUTS,
                                           LOAD_STARTS, MASSES, MAX_COMMUNICATION_STEP,
                                           SPEED_200_M_PER_H, WHEEL_OUTPUTS,
                                           table_fields)
+from rover_planar.rover_types import Drive, MassModel, SpeedControl
 
 WHEEL_IDS = (1, 2, 3)
 

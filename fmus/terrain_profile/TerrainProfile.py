@@ -57,7 +57,7 @@ class TerrainProfile(LunarSlave):
         self.parameter("obstacle.angle", 0.0, unit="rad", min=0.0, max=math.pi / 2.0,
                        description="ramp inclination, < pi/2 (0 = default: 25 deg two-side, "
                                    "40 deg one-side)")
-        self.parameter("track", 0, kind=int, min=0, max=max(TRACKS),
+        self.parameter("track.side", 0, kind=int, min=0, max=max(TRACKS),
                        description="the track the profile is cut along: "
                                    + ", ".join(f"{k} {name}" for k, name in TRACKS.items())
                                    + " (left and right: the wheel tracks of the spatial "
@@ -91,7 +91,7 @@ class TerrainProfile(LunarSlave):
         self._profile = build_profile(
             self["surface"], self["seed"], self["length"], self["resolution"], self["run_in"],
             self["obstacle.height"], self["obstacle.length"], self["obstacle.angle"],
-            self["track"], self["track.width"])
+            self["track.side"], self["track.width"])
         self._envelope = RimEnvelope(self._profile, self["wheel.radius"])
 
     def setup(self):

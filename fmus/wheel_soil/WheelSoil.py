@@ -98,6 +98,8 @@ LATERAL = tuple(zip(LATERAL_NAMES, ("N", "N/m", "N.s/m", "N.s/m", "N.s/m"), (
     "(lateral shear of the patch, Ishigami et al. 2007)",
     "dFy/dz at the communication point", "dFy/dvx at the communication point",
     "dFy/dvz at the communication point", "dFy/dvy at the communication point")))
+#: The lateral expansion point: wheel.vy as the lateral outputs were evaluated at.
+LATERAL_ORIGIN = "origin.vy"
 #: The inputs of the compiled step (wheel_soil_core.c, wheel_soil_step), in order.
 STEP_INPUTS = (MODEL_INPUTS + ("wheel.x",) + tuple(name for name, *_ in LEAD)
                + (LATERAL_INPUT[0],))
@@ -245,6 +247,9 @@ class WheelSoil(LunarSlave):
         for name, unit, description in LATERAL:
             self.output(name, unit=unit, description=description,
                         depends=MODEL_INPUTS + ("wheel.x", LATERAL_INPUT[0]))
+        self.output(LATERAL_ORIGIN, unit="m/s", depends=(LATERAL_INPUT[0],),
+                    description="wheel.vy the lateral force and its Jacobian were "
+                                "evaluated at (the spatial rover's vy0)")
         for name, source, unit, description in ORIGIN:
             self.output(name, unit=unit, description=description, depends=(source,))
         self.output(SINKAGE_SLIP, unit="1", description=(
@@ -361,7 +366,8 @@ class WheelSoil(LunarSlave):
                    + [(first + results + 3 + k, name) for k, (name, *_) in enumerate(RUT)]
                    + [(first + results + 5 + k, name) for k, name in enumerate(LATERAL_NAMES)]
                    + list(enumerate(self._origin_names))
-                   + [(STEP_INPUTS.index("wheel.x"), "track.x")])
+                   + [(STEP_INPUTS.index("wheel.x"), "track.x"),
+                      (STEP_INPUTS.index(LATERAL_INPUT[0]), LATERAL_ORIGIN)])
 
         def pull():
             self.sinkage_slip = core.sinkage_slip
@@ -465,6 +471,7 @@ class WheelSoil(LunarSlave):
         values["track.x"] = x
         values.update(zip(self._written, results + state[:4]))
         values.update(zip(LATERAL_NAMES, self._lateral(state, results)))
+        values[LATERAL_ORIGIN] = values[LATERAL_INPUT[0]]
 
     def _lateral(self, state, results):
         """The lateral force and its Jacobian at the inputs (wheel_soil.lateral), from

@@ -1,0 +1,157 @@
+"""RoverSpatial FMU: the six-wheel rocker-bogie lunar rover in three dimensions (MuJoCo).
+
+Wheel loads in (per wheel the contract of RoverPlanar, docs/architecture.md, and the
+lateral force of wheel_soil.lateral), wheel states, the chassis attitude and the
+centroid's accelerations out. Wheels 1, 2, 3 are the left side's front, middle and rear,
+4, 5, 6 the right side's (rover_spatial.spatial_model.WHEEL_NAMES). See readme.md for
+the parameters, the definitions of the outputs and the limits.
+"""
+from operator import itemgetter
+
+from pythonfmu import Fmi2Slave  # noqa: F401  (pythonfmu looks for it)
+
+from rover_spatial.fmi_support import DiscardStep, LunarSlave
+from rover_spatial.linkage import Linkage
+from rover_spatial.rover_interface import (CONTROL, GEOMETRY, LOAD_INPUTS, LOAD_STARTS,
+                                           MASSES, MAX_COMMUNICATION_STEP,
+                                           SPEED_200_M_PER_H, WHEEL_OUTPUTS, table_fields)
+from rover_spatial.rover_types import Drive, MassModel, SpeedControl
+from rover_spatial.spatial_model import DEFAULT_CHASSIS_WIDTH, DEFAULT_TRACK, WHEEL_NAMES
+from rover_spatial.spatial_multibody import (DEFAULT_HEADING_GAIN, SpatialBlowUp,
+                                             SpatialRover)
+
+WHEEL_IDS = tuple(range(1, len(WHEEL_NAMES) + 1))
+#: The lateral load inputs of one wheel (after LOAD_INPUTS, in SpatialRover's order):
+#: connect from the WheelSoil outputs force.y, dFy_*, origin.vy.
+LATERAL_INPUTS = (
+    ("Fy", "N", "lateral soil force on wheel {i} along its axle, positive to its left"),
+    ("dFy_dz", "N/m", "dFy/dz of the lateral soil force on wheel {i}"),
+    ("dFy_dvx", "N.s/m", "dFy/dvx of the lateral soil force on wheel {i}"),
+    ("dFy_dvz", "N.s/m", "dFy/dvz of the lateral soil force on wheel {i}"),
+    ("dFy_dvy", "N.s/m", "dFy/dvy of the lateral soil force on wheel {i}"),
+    ("vy0", "m/s", "lateral velocity of wheel {i} the lateral force was evaluated at"),
+)
+#: The wheel outputs: RoverPlanar's, and the lateral velocity.
+SPATIAL_WHEEL_OUTPUTS = WHEEL_OUTPUTS + (
+    ("vy", "m/s", "wheel centre velocity along the wheel's axle, positive to its left"),)
+#: RoverPlanar's control parameters but its differential's ratio (the spatial rover has
+#: the differential itself).
+SPATIAL_CONTROL = tuple(p for p in CONTROL if p[0] != "differential.ratio")
+#: The spatial rover's own parameters (name, default, unit, description, min, max).
+SPATIAL = (
+    ("track", DEFAULT_TRACK, "m", "lateral distance between the left and right wheel "
+     "planes (our choice; the paper gives none)", 0.1, 10.0),
+    ("chassis.width", DEFAULT_CHASSIS_WIDTH, "m", "chassis box width (roll and yaw "
+     "inertia; our choice)", 0.01, 10.0),
+    ("heading.kp", DEFAULT_HEADING_GAIN, "1/s", "heading loop gain: yaw rate per yaw "
+     "error, by the sides' wheel speeds (0: off; our choice)", 0.0, 100.0),
+)
+CHASSIS_OUTPUTS = (
+    ("chassis.x", "m", "chassis centroid x"), ("chassis.y", "m", "chassis centroid y"),
+    ("chassis.z", "m", "chassis centroid z"),
+    ("chassis.vx", "m/s", "chassis centroid forward speed along its heading"),
+    ("chassis.vy", "m/s", "chassis centroid velocity y"),
+    ("chassis.roll", "rad", "chassis roll, right side down positive"),
+    ("chassis.pitch", "rad", "chassis pitch, nose up positive"),
+    ("chassis.yaw", "rad", "chassis yaw from +x, to the left positive"),
+    ("chassis.az", "m/s2", "centroid vertical acceleration, mean over the last step"),
+    ("chassis.az_peak", "m/s2", "largest-magnitude internal-step centroid vertical "
+                                "acceleration of the last step (signed)"),
+    ("rocker.left", "rad", "left rocker angle relative to the chassis, front end up"),
+    ("rocker.right", "rad", "right rocker angle relative to the chassis, front end up"),
+)
+
+
+class RoverSpatial(LunarSlave):
+    description = ("Spatial six-wheel rocker-bogie rover (MuJoCo): wheel loads in, wheel "
+                   "states, chassis attitude and centroid acceleration out")
+    can_handle_state = True
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        for name, default, unit, text, lo, hi in GEOMETRY + MASSES + SPATIAL_CONTROL + SPATIAL:
+            self.parameter(name, default, unit=unit, description=text, min=lo, max=hi)
+        self.parameter("speed_control.mode", 1, kind=int, min=0, max=1,
+                       description="0: each wheel's spin follows speed_command / wheel "
+                                   "radius (and the heading loop); 1: the chassis forward "
+                                   "speed follows speed_command (cascade PI)")
+        self.input("speed_command", SPEED_200_M_PER_H, unit="m/s", min=-1.0, max=1.0,
+                   description="commanded forward speed (default 200 m/h)")
+        for i in WHEEL_IDS:
+            for key, unit, text in LOAD_INPUTS + LATERAL_INPUTS:
+                self.input(f"wheel[{i}].{key}", LOAD_STARTS.get(key, 0.0), unit=unit,
+                           description=text.format(i=i))
+        for i in WHEEL_IDS:
+            self.output(f"query[{i}].x", unit="m",
+                        description=f"terrain query abscissa of wheel {i}: its centre x")
+        for i in WHEEL_IDS:
+            for key, unit, text in SPATIAL_WHEEL_OUTPUTS:
+                self.output(f"wheel[{i}].{key}", unit=unit, description=f"{text} (wheel {i})")
+        for i in WHEEL_IDS:
+            self.output(f"motor[{i}].torque", unit="N.m",
+                        description=f"drive torque on wheel {i}, mean over the last step")
+        for name, unit, text in CHASSIS_OUTPUTS:
+            self.output(name, unit=unit, description=text)
+        self._load_getters = [itemgetter(*(f"wheel[{i}].{key}"
+                                           for key, *_ in LOAD_INPUTS + LATERAL_INPUTS))
+                              for i in WHEEL_IDS]
+        self.rover = None
+        self._blow_up = None
+
+    def build(self):
+        speed_control = (SpeedControl(self["speed_control.kp"], self["speed_control.ki"],
+                                      self["speed_control.slip_max"])
+                         if self["speed_control.mode"] == 1 else None)
+        self.rover = SpatialRover(
+            Linkage(**table_fields(self, GEOMETRY)), MassModel(**table_fields(self, MASSES)),
+            Drive(self["motors.kp"], self["motors.ki"], self["motors.torque_max"]),
+            gravity=self["gravity"], dt_max=self["step.internal"], x_rear=self["initial.x"],
+            z_axle=self["initial.z"], speed_control=speed_control, track=self["track"],
+            chassis_width=self["chassis.width"], heading_gain=self["heading.kp"])
+        self._blow_up = None
+
+    def setup(self):
+        self.build()
+        self._publish(0.0, 0.0, [0.0] * len(WHEEL_IDS))
+
+    def get_state(self):
+        return {"rover": self.rover.get_state(), "blow_up": self._blow_up}
+
+    def set_state(self, state):
+        self.rover.set_state(state["rover"])
+        self._blow_up = state["blow_up"]
+
+    def step(self, t, h):
+        if h > MAX_COMMUNICATION_STEP:
+            raise ValueError(f"communication step size {h:g} s is out of range: at most "
+                             f"{MAX_COMMUNICATION_STEP:g} s (the soil loads are expanded "
+                             "about the start of a step, docs/architecture.md)")
+        if self._blow_up is not None:
+            raise ValueError(f"the model state is invalid since the blow-up at {self._blow_up}; "
+                             "the instance cannot be stepped again")
+        values = self._values
+        loads = [get(values) for get in self._load_getters]
+        try:
+            step = self.rover.advance(h, loads, values["speed_command"])
+        except SpatialBlowUp as exc:
+            self._blow_up = f"t = {t + h:.6g} s ({exc})"
+            raise DiscardStep(f"blow-up in the step of {h:.6g} s from t = {t:.10g} s: {exc}; "
+                              "outputs keep the values of the last valid step") from None
+        self._publish(step.az_mean, step.az_peak, step.torque_mean)
+
+    def _publish(self, az, az_peak, torques):
+        rover, values = self.rover, self._values
+        for i, torque in zip(WHEEL_IDS, torques):
+            x, y, z, vx, vy, vz, omega, angle = rover.wheel_state(i - 1)
+            values[f"query[{i}].x"] = x
+            values.update({f"wheel[{i}].x": x, f"wheel[{i}].z": z, f"wheel[{i}].vx": vx,
+                           f"wheel[{i}].vz": vz, f"wheel[{i}].omega": omega,
+                           f"wheel[{i}].angle": angle, f"wheel[{i}].vy": vy,
+                           f"motor[{i}].torque": torque})
+        x, y, z, _, vy, _, roll, pitch, yaw = rover.chassis_state()
+        left, right = rover.rocker_angles()
+        values.update({"chassis.x": x, "chassis.y": y, "chassis.z": z,
+                       "chassis.vx": rover.forward_speed(), "chassis.vy": vy,
+                       "chassis.roll": roll, "chassis.pitch": pitch, "chassis.yaw": yaw,
+                       "chassis.az": az, "chassis.az_peak": az_peak,
+                       "rocker.left": left, "rocker.right": right})
