@@ -72,6 +72,8 @@ def default_step(surface):
 WHEELS = (1, 2, 3)
 INSTANCES = {"terrain": "TerrainProfile", "wheel1": "WheelSoil", "wheel2": "WheelSoil",
              "wheel3": "WheelSoil", "rover": "RoverPlanar"}
+#: The rovers a case may run (Case.rover): this module's system and cosim.spatial's.
+ROVERS = ("planar", "spatial")
 MPH = 1.0 / 3600.0  # 1 m/h in m/s
 
 WHEEL_STATE = ("x", "z", "vx", "vz", "omega", "angle")
@@ -166,6 +168,9 @@ class Case:
         USER_MOUNTS (name, x [m], z [m]) in the chassis frame (from the chassis centre of
         mass, x forward, z up), RoverPlanar's mount[1] ...; with them the centroid is
         one more (CENTROID). Empty (default): no environment.
+    rover : str
+        One of ROVERS: "planar" (default; RoverPlanar, this module's system) or
+        "spatial" (RoverSpatial on two tracks, cosim.spatial).
     """
     surface: str = "rough_mare"
     speed: float = 200.0
@@ -175,13 +180,18 @@ class Case:
     soil: str | None = None
     settings: dict = field(default_factory=dict)
     mounts: tuple = ()
+    rover: str = "planar"
 
     def __post_init__(self):
         if self.step is None:
             self.step = default_step(self.surface)
 
-    def parameters(self, soil_codes):
-        """{instance: {variable: value}} of this case."""
+    def check(self):
+        """ValueError naming a field out of its range (the rover, surface, speed,
+        length, step)."""
+        if self.rover not in ROVERS:
+            raise ValueError(f"unknown rover {self.rover!r}: valid rovers are "
+                             f"{', '.join(ROVERS)}")
         if self.surface not in SURFACES:
             raise ValueError(f"unknown surface {self.surface!r}: valid surfaces are "
                              f"{', '.join(SURFACES)}")
@@ -192,15 +202,27 @@ class Case:
         if not (math.isfinite(self.step) and 0 < self.step <= 0.1):
             raise ValueError(f"communication step {self.step} s is out of range: "
                              "must be in (0, 0.1] s")
+
+    def soil_code(self, soil_codes):
+        """WheelSoil's soil.set code of the case's soil; ValueError for an unknown one."""
+        if self.soil not in soil_codes:
+            raise ValueError(f"unknown soil {self.soil!r}: valid soils are "
+                             f"{', '.join(soil_codes)}")
+        return soil_codes[self.soil]
+
+    def parameters(self, soil_codes):
+        """{instance: {variable: value}} of this case (the spatial rover's:
+        cosim.spatial.parameters)."""
+        if self.rover == "spatial":
+            from cosim import spatial
+            return spatial.parameters(self, soil_codes)
+        self.check()
         params = {name: {} for name in INSTANCES}
         params["terrain"].update(surface=SURFACES[self.surface], seed=int(self.seed),
                                  length=float(self.length))
         if self.soil is not None:
-            if self.soil not in soil_codes:
-                raise ValueError(f"unknown soil {self.soil!r}: valid soils are "
-                                 f"{', '.join(soil_codes)}")
             for i in WHEELS:
-                params[f"wheel{i}"]["soil.set"] = soil_codes[self.soil]
+                params[f"wheel{i}"]["soil.set"] = self.soil_code(soil_codes)
         for j, (_, x, z) in enumerate(check_mounts(self.mounts), start=1):
             params["rover"].update({f"mount[{j}].x": x, f"mount[{j}].z": z})
         # "wheels" first: a wheel's own setting then overrides it, in any order given
@@ -556,12 +578,16 @@ def simulate(case, backend=None, progress=None, max_time=None, record=None):
     """
     backend = backend or FmiBackend()
     params = case.parameters(soil_codes())
+    instances, run = INSTANCES, _run
+    if case.rover == "spatial":
+        from cosim import spatial
+        instances, run = spatial.INSTANCES, spatial.run
     handles = {}
     try:
-        for name, fmu_name in INSTANCES.items():
+        for name, fmu_name in instances.items():
             handles[name] = backend.instance(name, fmu_name)
         _check_settings(handles, params)
-        return _run(case, handles, params, progress, max_time, record)
+        return run(case, handles, params, progress, max_time, record)
     finally:
         for handle in handles.values():
             handle.close()

@@ -68,6 +68,11 @@ def build_parser():
         prog="python cosim/run.py",
         description="Co-simulate the lunar rover with semistep walking wheels over a lunar "
                     "surface and write the centroid acceleration, its spectrum and plots.")
+    parser.add_argument("--rover", choices=master.ROVERS, default="planar",
+                        help="planar: one side of the rocker-bogie in the x-z plane "
+                             "(RoverPlanar, the default); spatial: the six-wheel rover in 3D "
+                             "on a left and a right track (RoverSpatial: roll, yaw, tip-over "
+                             "margin; cosim/spatial.py)")
     parser.add_argument("--surface", default=None,
                         help=f"terrain: {', '.join(master.SURFACES)} (default rough_mare)")
     parser.add_argument("--speed", type=cli.speed, default=None,
@@ -86,7 +91,9 @@ def build_parser():
     parser.add_argument("--set", dest="settings", action="append", default=[],
                         metavar="INSTANCE.VARIABLE=VALUE",
                         help="set any FMU parameter; instances: terrain, wheel1, wheel2, wheel3, "
-                             "wheels (all three), rover; repeatable")
+                             "wheels (all of them), rover; with --rover spatial also wheel4 to "
+                             "wheel6 (the right side) and terrain_right (terrain: both "
+                             "tracks); repeatable")
     parser.add_argument("--out", type=cli.folder, default=None,
                         help=f"output folder, replaced whole by the run (default "
                              f"./{DEFAULT_OUT}/<surface>-<speed>mh-seed<seed>-<key>)")
@@ -131,7 +138,7 @@ CASE_DEFAULTS = {"surface": "rough_mare", "speed": 200.0, "length": 10.0, "seed"
 #: Options that --ssp replaces with its parameter set: {argparse dest: option}.
 SSP_REPLACES = {"surface": "--surface", "speed": "--speed", "length": "--length",
                 "seed": "--seed", "step": "--step", "soil": "--soil", "settings": "--set",
-                "direct": "--direct", "mounts": "--mount"}
+                "direct": "--direct", "mounts": "--mount", "rover": "--rover"}
 
 
 def ssp_case(parser, args):
@@ -158,7 +165,7 @@ def case_from_args(args):
             for name, default in CASE_DEFAULTS.items()}
     mounts = tuple(parse_mount(text) for text in args.mounts)
     return master.Case(**case, step=args.step, soil=args.soil, settings=settings,
-                       mounts=master.check_mounts(mounts))
+                       mounts=master.check_mounts(mounts), rover=args.rover)
 
 
 def read_test_level(path):
@@ -212,6 +219,10 @@ def print_summary(figures, folder):
           f"mean speed {figures['mean_speed_m_per_h']:.4g} m/h, "
           f"max sinkage {figures['max_sinkage_m'] * 1e3:.3g} mm, "
           f"mean slip {figures['mean_slip']:.3g}")
+    if "peak_roll_deg" in figures:
+        print(f"spatial rover: peak roll {figures['peak_roll_deg']:.3g} deg, peak pitch "
+              f"{figures['peak_pitch_deg']:.3g} deg, smallest tip-over margin "
+              f"{figures['min_tipover_margin_deg']:.3g} deg")
     if figures["sinkage_past_vanes_s"] > 0.0:
         print(f"note: for {figures['sinkage_past_vanes_s']:.3g} s of the window a wheel sank "
               "deeper than its vanes, where the collar rim would bear: outside the wheel-soil "

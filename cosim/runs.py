@@ -90,12 +90,17 @@ def parse_mount(text):
     return name, x, z
 
 
-def fmu_versions(backend, system=None):
+def fmu_versions(backend, system=None, rover="planar"):
     """{FMU name: {"sha256": of the FMU file, "source_sha256": of its sources}} of the
-    FMUs a run uses: the built ones ("fmi"; cosim.build.source_hash is what decides a
-    rebuild), the source tree ("direct": no file), or the SSP's ("ssp": its entries)."""
+    FMUs a run of ``rover`` (master.ROVERS) uses: the built ones ("fmi";
+    cosim.build.source_hash is what decides a rebuild), the source tree ("direct": no
+    file), or the SSP's ("ssp": its entries)."""
     from cosim.build import ensure_fmu, file_sha256, fmu_scripts, source_hash
-    names = sorted(set(master.INSTANCES.values()))
+    instances = master.INSTANCES
+    if rover == "spatial":
+        from cosim import spatial
+        instances = spatial.INSTANCES
+    names = sorted(set(instances.values()))
     if backend == "ssp":
         import zipfile
         with zipfile.ZipFile(system.path) as archive:
@@ -119,6 +124,8 @@ def rerun_command(case, backend, ssp_file=None, parameter_set=None):
     words = ["python", "cosim/run.py", "--surface", case.surface, "--speed", repr(case.speed),
              "--length", repr(float(case.length)), "--seed", str(case.seed),
              "--step", repr(float(case.step))]
+    if case.rover != "planar":
+        words += ["--rover", case.rover]
     if case.soil is not None:
         words += ["--soil", case.soil]
     for instance, values in sorted(case.settings.items()):
@@ -147,12 +154,12 @@ def run_record(case, backend, system=None, parameter_set=None):
     if system is not None:
         ssp_record = {"file": str(system.path), "sha256": file_sha256(system.path),
                       "parameter_set": parameter_set}
-    return {"soil": soil,
+    return {"rover": case.rover, "soil": soil,
             **({"mounts": {name: [x, z] for name, x, z in case.mounts}} if case.mounts else {}),
             "settings": {inst: {var: float(v) for var, v in sorted(values.items())}
                          for inst, values in sorted(case.settings.items())},
             "backend": backend, "ssp": ssp_record,
-            "fmus": fmu_versions(backend, system),
+            "fmus": fmu_versions(backend, system, case.rover),
             "model_version": model_version(),
             "rerun": rerun_command(case, backend, system and system.path, parameter_set)}
 
@@ -166,6 +173,15 @@ def with_mounts(parameters, mounts):
     return parameters
 
 
+def with_rover(parameters, rover):
+    """``parameters`` (a run's, as its key hashes them) with its rover (master.Case.rover)
+    as "rover" where it is not the planar one: a planar run keeps the key it had before
+    the spatial rover existed. Returns ``parameters``."""
+    if rover != "planar":
+        parameters["rover"] = rover
+    return parameters
+
+
 def default_folder(case, backend, system=None):
     """``results/<surface>-<speed>mh-seed<seed>-<key>``: the folder a sweep gives the
     same run (key: SHA-256 of the case and backend; an SSP's backend is its hash)."""
@@ -174,6 +190,7 @@ def default_folder(case, backend, system=None):
                   "seed": case.seed, "step": case.step, "soil": case.soil,
                   "settings": case.settings}
     with_mounts(parameters, case.mounts)
+    with_rover(parameters, case.rover)
     if system is not None:
         backend = f"ssp:{file_sha256(system.path)}"
     return DEFAULT_OUT / Run(parameters, backend, run_key(parameters, backend)).folder_name

@@ -253,3 +253,26 @@ def test_the_soil_resists_a_side_slip():
     settle(rover, [0.0] * 6, seconds=1.0)
     assert abs(rover.chassis_state()[4]) < 1e-4
     assert 0.0 < rover.chassis_state()[1] < 0.05 * 0.2
+
+
+def test_the_tipover_margin_by_hand_and_on_a_raised_side():
+    """Level: atan((b/2) / h), h the centre of mass above the wheel bottoms; a side raised
+    by 5 cm rolls the rover by asin(0.05 / b) towards the other side, whose margin drops
+    by that roll and this side's grows by it."""
+    from rover_spatial.spatial_multibody import tipover_margin
+    assert tipover_margin((0, 0, 0.4), (1, 0.5, 0), (-1, 0.5, 0), (1, -0.5, 0)) == \
+        pytest.approx(math.atan2(0.5, 0.4))
+    assert tipover_margin((0, 0.6, 0.4), (1, 0.5, 0), (-1, 0.5, 0), (1, -0.5, 0)) < 0.0
+    rover = spatial()
+    settle(rover, [0.0] * 6)
+    left, right = rover.tipover_margins()
+    assert left == pytest.approx(right, abs=1e-9)
+    # body 1, the chassis, roots the rover: its subtree centre of mass is the rover's
+    com_height = rover.data.subtree_com[1][2] - (rover.wheel_state(0)[2] - 0.15)
+    assert left == pytest.approx(math.atan2(DEFAULT_TRACK / 2, com_height), rel=1e-3)
+    raised = spatial()
+    settle(raised, [0.05] * 3 + [0.0] * 3)
+    roll = math.asin(0.05 / DEFAULT_TRACK)
+    new_left, new_right = raised.tipover_margins()
+    assert new_right == pytest.approx(right - roll, abs=0.01)
+    assert new_left == pytest.approx(left + roll, abs=0.01)

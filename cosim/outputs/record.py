@@ -31,7 +31,7 @@ class StreamedRecord:
 
     def open(self, columns, n_max, start, end):
         self.stats = run_summary.new_stats(self.case, columns, n_max, start, self.plots)
-        units = time_series.column_units(columns) if self.files else None
+        units = time_series.column_units(columns, self.case.rover) if self.files else None
         env = self.stats.environment
         if env is not None and self.files:  # mounts.csv: the points' accelerations
             columns_of = env.columns()

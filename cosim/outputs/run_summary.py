@@ -235,7 +235,18 @@ def summary(result, record=None, test_level=None):
                                 "samples overlapping by half")},
         **({} if stats.environment is None else
            {"environment": environment_figures(stats, test_level)}),
+        **({} if stats.attitude is None else attitude_figures(stats.attitude)),
     }
+
+
+def attitude_figures(attitude):
+    """The spatial rover's attitude over the window (RunStats.attitude) in degrees: the
+    largest |roll| and |pitch| of the chassis and the smallest static tip-over margin
+    (RoverSpatial's tipover.margin: Papadopoulos and Rey's force-angle measure with
+    gravity alone)."""
+    return {"peak_roll_deg": math.degrees(attitude["roll"]),
+            "peak_pitch_deg": math.degrees(attitude["pitch"]),
+            "min_tipover_margin_deg": math.degrees(attitude["tipover"])}
 
 
 def environment_figures(stats, test_level=None):

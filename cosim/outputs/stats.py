@@ -324,6 +324,10 @@ class RunStats:
         self.max_sinkage = -math.inf
         self.deep_rows = 0
         self.traces = Traces(n_max, traces_of(self.wheels)) if traces else None
+        #: The spatial rover's attitude over the window (a record with its columns):
+        #: the largest |roll| and |pitch| [rad], the smallest tip-over margin [rad].
+        self.attitude = ({"roll": 0.0, "pitch": 0.0, "tipover": math.inf}
+                         if "rover.chassis.roll" in self.columns else None)
         self.environment = Environment(list(mounts), step) if mounts else None
 
     def add(self, chunk):
@@ -366,6 +370,11 @@ class RunStats:
         self.deep_rows += int(np.count_nonzero(deep))
         if self.environment is not None:
             self.environment.add(col, mask)
+        if self.attitude is not None:
+            a = self.attitude
+            a["roll"] = max(a["roll"], analysis.peak(col["rover.chassis.roll"][mask]))
+            a["pitch"] = max(a["pitch"], analysis.peak(col["rover.chassis.pitch"][mask]))
+            a["tipover"] = min(a["tipover"], float(col["rover.tipover.margin"][mask].min()))
 
     def finish(self):
         """Close the plotted traces' last bin; returns self."""

@@ -16,21 +16,32 @@ from pathlib import Path
 import numpy as np
 
 
-def column_units(columns):
-    """{column: unit} of recorded columns (``time`` and ``<instance>.<variable>``): the
-    unit of each variable in its FMU's model description (the built FMUs)."""
+def column_units(columns, rover="planar"):
+    """{column: unit} of recorded columns (``time`` and ``<instance>.<variable>``) of a run
+    of ``rover`` (cosim.master.ROVERS): the unit of each variable in its FMU's model
+    description (the built FMUs); a column the record numbers beyond the FMU's variables
+    (the spatial record's ground under wheel i, ``terrain.height[i]``) has the unit of
+    the FMU's first of them."""
+    import re
+
     from fmpy import read_model_description
 
     from cosim.build import ensure_fmu
     from cosim.master import INSTANCES
+    instances = INSTANCES
+    if rover == "spatial":
+        from cosim.spatial import INSTANCES as instances
     units = {}
-    for fmu in sorted(set(INSTANCES.values())):
+    for fmu in sorted(set(instances.values())):
         md = read_model_description(str(ensure_fmu(fmu)))
         units[fmu] = {v.name: v.unit for v in md.modelVariables}
     out = {"time": "s"}
     for column in columns[1:]:
         instance, _, variable = column.partition(".")
-        out[column] = units[INSTANCES[instance]][variable] or "1"
+        known = units[instances[instance]]
+        if variable not in known:
+            variable = re.sub(r"\[\d+\]", "[1]", variable)
+        out[column] = known[variable] or "1"
     return out
 
 

@@ -59,6 +59,9 @@ CHASSIS_OUTPUTS = (
                                 "acceleration of the last step (signed)"),
     ("rocker.left", "rad", "left rocker angle relative to the chassis, front end up"),
     ("rocker.right", "rad", "right rocker angle relative to the chassis, front end up"),
+    ("tipover.margin", "rad", "static tip-over margin: the smaller of the two sides' "
+                              "force-angle measures with gravity alone (Papadopoulos and "
+                              "Rey 1996; 0: tipping over)"),
 )
 
 
@@ -154,4 +157,5 @@ class RoverSpatial(LunarSlave):
                        "chassis.vx": rover.forward_speed(), "chassis.vy": vy,
                        "chassis.roll": roll, "chassis.pitch": pitch, "chassis.yaw": yaw,
                        "chassis.az": az, "chassis.az_peak": az_peak,
-                       "rocker.left": left, "rocker.right": right})
+                       "rocker.left": left, "rocker.right": right,
+                       "tipover.margin": min(rover.tipover_margins())})

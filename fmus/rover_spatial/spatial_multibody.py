@@ -131,6 +131,49 @@ def wheel_frame(axle):
     return forward, (-forward[1], forward[0], 0.0)
 
 
+def tipover_margin(com, front, rear, inside):
+    """Static tip-over stability angle of the rover about one side's tip-over axis.
+
+    The force-angle measure of Papadopoulos and Rey [1]_ with gravity alone: in the
+    plane normal to the axis through the side's front and rear wheel contacts, the angle
+    between the vertical and the line from the axis to the centre of mass, positive
+    while the centre of mass stands inside the axis: atan2(s, h), h the centre of
+    mass's height above the axis along that plane's "up", s its distance inwards. On
+    level ground atan((b / 2) / h); rolling the rover towards the axis by phi lowers it
+    by phi; at 0 the rover tips over.
+
+    Parameters
+    ----------
+    com : sequence of 3 floats
+        The rover's centre of mass [m].
+    front, rear : sequence of 3 floats
+        The side's front and rear wheel contact points (the wheel bottoms) [m].
+    inside : sequence of 3 floats
+        A point on the rover's side of the axis (a contact point of the other side) [m].
+
+    Returns
+    -------
+    float
+        The margin [rad].
+
+    References
+    ----------
+    .. [1] E. G. Papadopoulos, D. A. Rey, A new measure of tipover stability margin for
+       mobile manipulators, IEEE International Conference on Robotics and Automation,
+       Minneapolis, 1996, 3111-3116.
+    """
+    a, c = np.asarray(front, dtype=float), np.asarray(com, dtype=float)
+    e = np.asarray(rear, dtype=float) - a
+    e /= np.linalg.norm(e)
+    up = np.array([0.0, 0.0, 1.0]) - e[2] * e
+    up /= np.linalg.norm(up)
+    across = np.cross(e, up)
+    if np.dot(np.asarray(inside, dtype=float) - a, across) < 0.0:
+        across = -across
+    d = c - a
+    return math.atan2(float(np.dot(d, across)), float(np.dot(d, up)))
+
+
 def euler_angles(quaternion):
     """Roll, pitch and yaw of a body from its orientation quaternion.
 
@@ -378,6 +421,17 @@ class SpatialRover:
         data = self.data
         return (*map(float, data.qpos[:3]), *map(float, data.qvel[:3]),
                 *euler_angles(data.qpos[3:7]))
+
+    def tipover_margins(self):
+        """(left, right) static tip-over margins [rad] (:func:`tipover_margin`), about the
+        axes through each side's front and rear wheel bottoms (the wheel centres a
+        wheel radius lower)."""
+        data = self.data
+        bottom = [data.xpos[w] - (0.0, 0.0, self.radius) for w in self._wheels]
+        com = data.subtree_com[self._chassis]
+        # WHEEL_NAMES: 0 front left, 2 rear left, 3 front right, 5 rear right
+        return (tipover_margin(com, bottom[0], bottom[2], bottom[3]),
+                tipover_margin(com, bottom[3], bottom[5], bottom[0]))
 
     def rocker_angles(self):
         """(left, right) rocker angles relative to the chassis [rad], positive front end
