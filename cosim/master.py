@@ -211,11 +211,11 @@ class Case:
         return soil_codes[self.soil]
 
     def parameters(self, soil_codes):
-        """{instance: {variable: value}} of this case (the spatial rover's:
-        cosim.spatial.parameters)."""
-        if self.rover == "spatial":
-            from cosim import spatial
-            return spatial.parameters(self, soil_codes)
+        """{instance: {variable: value}} of this case, a planar rover's (a spatial one's:
+        cosim.spatial.parameters; cosim.systems.parameters takes either)."""
+        if self.rover != "planar":
+            raise ValueError(f"a {self.rover} rover's case: its parameters are "
+                             "cosim.systems.parameters'")
         self.check()
         params = {name: {} for name in INSTANCES}
         params["terrain"].update(surface=SURFACES[self.surface], seed=int(self.seed),
@@ -566,8 +566,20 @@ def record_columns():
     return cols
 
 
-def simulate(case, backend=None, progress=None, max_time=None, record=None):
-    """Run ``case``; returns a Result.
+@dataclass(frozen=True)
+class System:
+    """A coupled system a case can run: its instances ({name: FMU name}), its parameters
+    (a function of the case and WheelSoil's soil codes) and its run (after the handles
+    are made: _run's signature)."""
+    instances: dict
+    parameters: object
+    run: object
+
+
+def simulate(case, backend=None, progress=None, max_time=None, record=None, system=None):
+    """Run ``case`` on ``system`` (a System; default the planar one, PLANAR; the spatial
+    one: cosim.spatial.SYSTEM, and cosim.systems.simulate picks by the case's rover);
+    returns a Result.
 
     The run ends when the rear wheel has passed the end of the profile, or at
     ``max_time`` [s] (default: 1.5 times the time to drive the profile at the commanded
@@ -577,17 +589,14 @@ def simulate(case, backend=None, progress=None, max_time=None, record=None):
     grow with the run's length).
     """
     backend = backend or FmiBackend()
-    params = case.parameters(soil_codes())
-    instances, run = INSTANCES, _run
-    if case.rover == "spatial":
-        from cosim import spatial
-        instances, run = spatial.INSTANCES, spatial.run
+    system = system or PLANAR
+    params = system.parameters(case, soil_codes())
     handles = {}
     try:
-        for name, fmu_name in instances.items():
+        for name, fmu_name in system.instances.items():
             handles[name] = backend.instance(name, fmu_name)
         _check_settings(handles, params)
-        return run(case, handles, params, progress, max_time, record)
+        return system.run(case, handles, params, progress, max_time, record)
     finally:
         for handle in handles.values():
             handle.close()
@@ -760,6 +769,10 @@ def run_loop(case, terrain, line, before, after, columns, record_pick, rear_x, p
         record.close()
         raise
     return result(rows, bool(line[rear_x] > end))
+
+
+#: The planar rover's system (this module's).
+PLANAR = System(INSTANCES, Case.parameters, _run)
 
 
 def _python_calls(calls, h):

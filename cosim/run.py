@@ -39,7 +39,7 @@ from cosim.outputs.plot_process import PlotProcess, started_early  # noqa: E402 
 #: that it imports matplotlib while this one imports the master and runs (take_plotter).
 EARLY_PLOTTER = started_early(sys.argv[1:]) if __name__ == "__main__" else None
 
-from cosim import master  # noqa: E402
+from cosim import master, systems  # noqa: E402
 from cosim.outputs import run_summary  # noqa: E402
 from cosim.outputs.staging import staged  # noqa: E402
 from cosim.outputs.time_series import TIMESERIES, check_space, check_timeseries  # noqa: E402
@@ -268,7 +268,7 @@ def _main(argv):
         else:
             case = case_from_args(args)
             backend = "direct" if args.direct else "fmi"
-        case.parameters(master.soil_codes())  # validates before any FMU is loaded
+        systems.parameters(case, master.soil_codes())  # validates before any FMU is loaded
         master.check_run_size(case)
         if args.timeseries is not None and args.outputs == "summary":
             raise ValueError("--timeseries names the time series file, which --outputs "
@@ -334,7 +334,7 @@ def _run_with(plotter, args, case, backend, system, parameter_set, folder, flag,
                                            record=record)
                 else:
                     engine = master.DirectBackend() if backend == "direct" else master.FmiBackend()
-                    result = master.simulate(case, engine, progress=progress, record=record)
+                    result = systems.simulate(case, engine, progress=progress, record=record)
         except master.SimulationFailed as exc:
             failure = exc
         else:

@@ -192,3 +192,7 @@ def run(case, handles, params, progress, max_time, record):
     return master.run_loop(case, handles["terrain"], line, before, after,
                            columns=record_columns(), record_pick=record_pick, rear_x=rear_x,
                            progress=progress, max_time=max_time, record=record)
+
+
+#: The spatial rover's system (cosim.master.simulate's ``system``).
+SYSTEM = master.System(INSTANCES, parameters, run)

@@ -101,12 +101,13 @@ def test_two_instances_with_different_parameters_are_independent():
 
 @pytest.fixture(scope="module")
 def fresh_python(tmp_path_factory):
-    """A new virtual environment with numpy, scipy, pymunk and fmpy only."""
+    """A new virtual environment with the FMUs' third-party packages (numpy, scipy,
+    pymunk, mujoco) and fmpy only."""
     env_dir = tmp_path_factory.mktemp("venv")
     venv.EnvBuilder(with_pip=True).create(env_dir)
     python = env_dir / "bin" / "python"
     subprocess.run([str(python), "-m", "pip", "install", "-q", "numpy", "scipy", "pymunk",
-                    "fmpy"], check=True, timeout=600)
+                    "mujoco", "fmpy"], check=True, timeout=600)
     return python
 
 

@@ -16,7 +16,7 @@ def deep_result(settings=None):
     sinkage = np.full((n, 3), 0.005)
     sinkage[40:50, 1] = 0.025
     sinkage[60:80, 2] = 0.015
-    for i in run_summary.WHEELS:
+    for i in master.WHEELS:
         data[:, columns.index(f"wheel{i}.sinkage")] = sinkage[:, i - 1]
     case = master.Case(surface="flat", step=0.01, settings=settings or {})
     return master.Result(case, columns, data, 0.0, 10.0)

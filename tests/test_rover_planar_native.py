@@ -11,7 +11,7 @@ import pytest
 
 from cosim import master
 from cosim.build import ensure_fmu
-from rover_planar import multibody, rover_native
+from rover_planar import multibody, rover_native, rover_types
 from rover_planar.fmi_support import load_compiled
 from rover_planar_standin import StandInGround, drive, make_rover
 
@@ -95,7 +95,7 @@ def test_requiring_a_missing_library_is_an_error_naming_it(monkeypatch, python_o
     assert not model.rover.native
     rover = model.rover
     with pytest.raises(ValueError, match="missing.so cannot be loaded.*python -m cosim.build"):
-        multibody.PlanarRover(rover.linkage, rover.masses, multibody.Drive(50.0, 250.0, 10.0),
+        multibody.PlanarRover(rover.linkage, rover.masses, rover_types.Drive(50.0, 250.0, 10.0),
                               1.62, 1.0, 2e-3, 10, 0.0, 0.15, native=True)
 
 

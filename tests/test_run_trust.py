@@ -154,7 +154,11 @@ def test_summary_says_what_ran_and_reruns_bit_for_bit(tmp_path):
     assert summary["settings"] == {"wheels": {"soil.c": 150.0}}
     assert summary["backend"] == "fmi" and summary["ssp"] is None
     assert summary["communication_step_s"] == 0.0025 and summary["length_m"] == 0.3
+    assert summary["rover"] == "planar" and set(summary["fmus"]) == {
+        "TerrainProfile", "WheelSoil", "RoverPlanar"}  # the FMUs the planar run used
     for name, script in fmu_scripts().items():
+        if name not in summary["fmus"]:
+            continue
         built = (BUILD_DIR / f"{name}.fmu").read_bytes()
         assert summary["fmus"][name] == {"sha256": hashlib.sha256(built).hexdigest(),
                                          "source_sha256": source_hash(script)}

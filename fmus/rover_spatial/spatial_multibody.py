@@ -162,16 +162,21 @@ def tipover_margin(com, front, rear, inside):
        mobile manipulators, IEEE International Conference on Robotics and Automation,
        Minneapolis, 1996, 3111-3116.
     """
-    a, c = np.asarray(front, dtype=float), np.asarray(com, dtype=float)
-    e = np.asarray(rear, dtype=float) - a
-    e /= np.linalg.norm(e)
-    up = np.array([0.0, 0.0, 1.0]) - e[2] * e
-    up /= np.linalg.norm(up)
-    across = np.cross(e, up)
-    if np.dot(np.asarray(inside, dtype=float) - a, across) < 0.0:
-        across = -across
-    d = c - a
-    return math.atan2(float(np.dot(d, across)), float(np.dot(d, up)))
+    # plain floats, not numpy's dot and cross: BLAS may round a dot product differently
+    # from one process's set-up to another's, and the FMU's outputs must not
+    ax, ay, az = map(float, front)
+    ex, ey, ez = (float(r) - a for r, a in zip(rear, (ax, ay, az)))
+    norm = math.sqrt(ex * ex + ey * ey + ez * ez)
+    ex, ey, ez = ex / norm, ey / norm, ez / norm
+    ux, uy, uz = -ez * ex, -ez * ey, 1.0 - ez * ez   # z less its part along the axis
+    norm = math.sqrt(ux * ux + uy * uy + uz * uz)
+    ux, uy, uz = ux / norm, uy / norm, uz / norm
+    wx, wy, wz = ey * uz - ez * uy, ez * ux - ex * uz, ex * uy - ey * ux  # e x up
+    ix, iy, iz = (float(r) - a for r, a in zip(inside, (ax, ay, az)))
+    if ix * wx + iy * wy + iz * wz < 0.0:
+        wx, wy, wz = -wx, -wy, -wz
+    dx, dy, dz = (float(r) - a for r, a in zip(com, (ax, ay, az)))
+    return math.atan2(dx * wx + dy * wy + dz * wz, dx * ux + dy * uy + dz * uz)
 
 
 def euler_angles(quaternion):
@@ -412,7 +417,8 @@ class SpatialRover:
         x, y, z = map(float, data.xpos[wheel])
         return (x, y, z, float(velocity[3] * forward[0] + velocity[4] * forward[1]),
                 float(velocity[3] * lateral[0] + velocity[4] * lateral[1]),
-                float(velocity[5]), float(np.dot(velocity[:3], axle)),
+                float(velocity[5]), float(velocity[0] * axle[0] + velocity[1] * axle[1]
+                                          + velocity[2] * axle[2]),
                 float(data.qpos[self._wheel_qpos[i]]) + carrier_angle)
 
     def chassis_state(self):
