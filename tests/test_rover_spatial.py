@@ -276,3 +276,32 @@ def test_the_tipover_margin_by_hand_and_on_a_raised_side():
     new_left, new_right = raised.tipover_margins()
     assert new_right == pytest.approx(right - roll, abs=0.01)
     assert new_left == pytest.approx(left + roll, abs=0.01)
+
+
+def test_the_compiled_internal_steps_are_the_python_ones_bit_for_bit():
+    """spatial_substeps.c against SpatialRover._python_substeps: two rovers, one each
+    way, driven from their own states over a raised wheel, an odd step sequence (every
+    internal-step count from 1 to 4, a step the velocity bound cuts) and a lateral
+    force: every output of every step equal."""
+    from rover_planar.rover_types import SpeedControl as Loop
+    rovers = [spatial(native=False, speed_control=Loop(0.2, 0.5, 0.5)),
+              spatial(native=True, speed_control=Loop(0.2, 0.5, 0.5))]
+    assert [r.native for r in rovers] == [False, True]
+    records = []
+    for rover in rovers:
+        record = []
+        for k in range(300):
+            loads = []
+            for i in range(6):
+                _, _, z, vx, vy, vz, omega, _ = rover.wheel_state(i)
+                load = traction_load(z, vx, vz, omega, vy + 0.002 * (i - 2.5))
+                if i == 0 and k > 100:
+                    load[1] += 5.0                  # a bump under the front left wheel
+                loads.append(load)
+            h = (0.0021, 0.0047, 0.0063, 0.0079)[k % 4]
+            step = rover.advance(h, loads, 200.0 / 3600.0)
+            record.append((step.az_mean, step.az_peak, *step.torque_mean,
+                           *rover.chassis_state(), *rover.tipover_margins(),
+                           *(v for i in range(6) for v in rover.wheel_state(i))))
+        records.append(record)
+    assert records[0] == records[1]

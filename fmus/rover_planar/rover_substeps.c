@@ -16,6 +16,8 @@
  */
 #include <math.h>
 
+#include "rover_loads.h"
+
 typedef struct { double x, y; } Vect;
 typedef struct cpSpace cpSpace;
 typedef struct cpBody cpBody;
@@ -32,7 +34,7 @@ typedef struct {
     void (*set_torque)(cpBody*, double);
     cpSpace* space;
     cpBody* body[6];
-    double kp, ki, torque_max, inertia;   /* the wheel motors' WheelSpeedPI */
+    MotorGains gains;                     /* the wheel motors' WheelSpeedPI */
     /* the pin joints: body a, body b, anchor on a (x, z), anchor on b (x, z) */
     long joint_body[5][2];
     double joint_anchor[5][4];
@@ -40,59 +42,8 @@ typedef struct {
 
 /* per wheel: the 15 load values, then the expansion point z0, vx0, vz0, omega0, then
  * the soil's two-slope law kz_unload, kz_yield, yield_dz */
-enum { LOAD_SIZE = 15, STATION_SIZE = 22 };
+enum { STATION_SIZE = 22 };
 enum { MOUNTS = 4 }; /* rover_planar.mounts.MOUNTS */
-
-/* rover_planar.wheel_load.linearized_wheel_load; returns my_omega, writes fx, fz, my */
-static double wheel_load(const double* L, double dz, double dvx, double dvz, double domega,
-                         const double* soil, double lowest, double* fx, double* fz,
-                         double* my) {
-    double unload = soil[0], yielding = soil[1], reach = soil[2];
-    double spring;
-    if (unload > 0.0) {
-        double frontier = reach < lowest ? reach : lowest;
-        double at_yield = L[1] - unload * reach;
-        if (dz <= frontier)
-            spring = at_yield - yielding * (dz - reach);
-        else
-            spring = at_yield - yielding * (frontier - reach) - unload * (dz - frontier);
-    } else {
-        spring = L[1] - L[3] * dz;
-    }
-    double f = spring - L[4] * dvz + L[9] * dvx + L[10] * domega;
-    if (f <= 0.0 && 0.0 <= L[1]) {
-        *fx = 0.0; *fz = 0.0; *my = 0.0;
-        return 0.0;
-    }
-    *fx = L[0] + L[5] * dz + L[6] * dvx + L[7] * dvz + L[8] * domega;
-    *fz = f;
-    *my = L[2] + L[11] * dz + L[12] * dvx + L[13] * dvz + L[14] * domega;
-    return L[14];
-}
-
-/* rover_planar.drive.WheelSpeedPI.step; returns the torque, updates *integral and *moment */
-static double motor(const Core* c, double* integral_state, double omega_ref, double omega,
-                    double* moment, double slope, double dt) {
-    double error = omega_ref - omega;
-    double limit = c->torque_max;
-    double integral = *integral_state + c->ki * error * dt;
-    if (integral > limit) integral = limit;
-    else if (integral < -limit) integral = -limit;
-    double damped = slope < 0.0 ? slope * dt : 0.0;
-    double inertia = c->inertia - damped;
-    double a = c->kp * dt / inertia;
-    double u = (c->kp * error - a * *moment + integral) / (1.0 + a);
-    if (u > limit) {
-        if (error > 0.0) integral = *integral_state;
-        u = limit;
-    } else if (u < -limit) {
-        if (error < 0.0) integral = *integral_state;
-        u = -limit;
-    }
-    *integral_state = integral;
-    *moment = *moment + damped * (u + *moment) / inertia;
-    return u;
-}
 
 /* rover_planar.multibody.PlanarRover.bound_figures: the largest body speed, the largest
  * spin rate and the largest pin-joint gap of the state s (6 values per body) */
@@ -155,7 +106,7 @@ void rover_substeps(const Core* c, const double* loads, double* integral, double
                                       loads + STATION_SIZE * i + LOAD_SIZE + 4,
                                       lowest[i], &fx, &fz, &my);
             if (dz < lowest[i]) lowest[i] = dz;
-            tau[i] = motor(c, &integral[i], omega_ref, link_spin[slot[i]] - spin, &my,
+            tau[i] = motor(&c->gains, &integral[i], omega_ref, link_spin[slot[i]] - spin, &my,
                            slope, dt);
             Vect force = {fx, fz};
             c->set_force(w, force);

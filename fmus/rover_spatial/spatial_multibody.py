@@ -42,7 +42,9 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from rover_spatial import spatial_native
 from rover_spatial.drive import VehicleSpeedPI, WheelSpeedPI
+from rover_spatial.fmi_support import load_compiled
 from rover_spatial.spatial_model import (DEFAULT_CHASSIS_WIDTH, DEFAULT_TRACK, SIDES,
                                          WHEEL_NAMES, model_xml)
 from rover_spatial.wheel_load import (LOAD_SIZE, linearized_wheel_load,
@@ -126,7 +128,7 @@ def wheel_frame(axle):
         f = a x z / |a x z| and l = z x f, both horizontal unit vectors.
     """
     ax, ay, _ = axle
-    norm = math.hypot(ax, ay)
+    norm = math.sqrt(ax * ax + ay * ay)  # as spatial_substeps.c computes it
     forward = (ay / norm, -ax / norm, 0.0)
     return forward, (-forward[1], forward[0], 0.0)
 
@@ -231,11 +233,16 @@ class SpatialRover:
         spatial_model's choices [m].
     heading_gain : float
         k_psi of the heading loop [1/s], >= 0 (0: no heading loop).
+    native : bool or None
+        Run the internal steps by the compiled loop (:mod:`rover_spatial.spatial_native`):
+        True requires it (ValueError where it cannot be loaded), False runs them in
+        Python, None (default) uses the compiled loop where it can be loaded. The results
+        are the same bit for bit; :attr:`native` tells which one runs.
     """
 
     def __init__(self, linkage, masses, drive, gravity, dt_max, x_rear, z_axle,
                  speed_control=None, track=DEFAULT_TRACK, chassis_width=DEFAULT_CHASSIS_WIDTH,
-                 heading_gain=DEFAULT_HEADING_GAIN):
+                 heading_gain=DEFAULT_HEADING_GAIN, native=None):
         if not (math.isfinite(dt_max) and dt_max > 0.0):
             raise ValueError(f"internal step {dt_max} s is out of range: must be > 0")
         if not (math.isfinite(heading_gain) and heading_gain >= 0.0):
@@ -267,6 +274,21 @@ class SpatialRover:
                                           speed_control.slip_max))
         self._velocity = np.zeros(6)
         self._kinematics()
+        self._native = None
+        function = load_compiled(spatial_native.LIBRARY, "spatial_substeps", None, native)
+        library = None if function is None else spatial_native.mujoco_library()
+        if function is not None and library is None and native:
+            raise ValueError("the compiled internal steps need libmujoco, which was not "
+                             "found beside the mujoco package")
+        if library is not None:
+            self._native = spatial_native.NativeSubsteps(
+                function, library, self.model, self.data, self._wheels, self._wheel_dof,
+                self.controllers[0])
+
+    @property
+    def native(self):
+        """True when the compiled loop runs the internal steps."""
+        return self._native is not None
 
     def _body_id(self, name):
         return mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, name)
@@ -317,12 +339,49 @@ class SpatialRover:
             rim = self.speed_loop.rim_speed(speed_command, self.forward_speed(), h)
         # the heading loop (module docstring), sampled with it
         turn = self.heading_gain * euler_angles(data.qpos[3:7])[2] * 0.5 * self.track
+        omega_refs = [(rim + SIDE_SIGNS[k] * turn) / self.radius
+                      for k in range(len(WHEEL_NAMES))]
+        loads = [tuple(map(float, load)) for load in loads]
+        if self._native is None:
+            out = self._python_substeps(loads, omega_refs, dt, n)
+        else:
+            out = self._native_substeps(loads, omega_refs, dt, n)
+        vc_start, vc, peak = out[:3]
+        sums = out[3:]
+        # mj_step2 leaves the positions' kinematics at the last step's start: bring them
+        # to the state the step ended in, which wheel_state and chassis_state report
+        self._kinematics()
+        self._check_bounds()
+        return SpatialStep(az_mean=(vc - vc_start) / h, az_peak=peak,
+                           torque_mean=[s / n for s in sums])
+
+    def _python_substeps(self, loads, omega_refs, dt, n):
+        """The n internal steps of :meth:`advance` in Python; the same loop as
+        spatial_substeps.c (:class:`NativeCore`), operation for operation.
+
+        Parameters
+        ----------
+        loads : list of tuples of LOAD_VALUES floats
+            Per wheel, as :meth:`advance`'s.
+        omega_refs : list of float
+            Per wheel, its motor's spin reference [rad/s].
+        dt : float
+            Internal step [s].
+        n : int
+            Internal steps.
+
+        Returns
+        -------
+        list of floats
+            Chassis vz at the start and the end [m/s], the signed internal-step chassis
+            acceleration of largest magnitude [m/s2], the sums over the internal steps
+            of each wheel's drive torque [N.m].
+        """
+        model, data = self.model, self.data
         stations = []
-        for k, load in enumerate(loads):
-            values = tuple(map(float, load))
+        for k, values in enumerate(loads):
             stations.append((self._wheels[k], self._wheel_dof[k], self.controllers[k].step,
-                             (rim + SIDE_SIGNS[k] * turn) / self.radius,
-                             values[:LOAD_SIZE], values[LOAD_SIZE:LOAD_SIZE + 4],
+                             omega_refs[k], values[:LOAD_SIZE], values[LOAD_SIZE:LOAD_SIZE + 4],
                              values[LOAD_SIZE + 4:PLANAR_VALUES],
                              values[PLANAR_VALUES:PLANAR_VALUES + 5], values[-1]))
         lowest = [0.0] * len(WHEEL_NAMES)
@@ -362,12 +421,15 @@ class SpatialRover:
             if not abs(accel) <= abs(peak):
                 peak = accel
             vc = vc_new
-        # mj_step2 leaves the positions' kinematics at the last step's start: bring them
-        # to the state the step ended in, which wheel_state and chassis_state report
-        self._kinematics()
-        self._check_bounds()
-        return SpatialStep(az_mean=(vc - vc_start) / h, az_peak=peak,
-                           torque_mean=[s / n for s in sums])
+        return [vc_start, vc, peak] + sums
+
+    def _native_substeps(self, loads, omega_refs, dt, n):
+        """:meth:`_python_substeps` by the compiled loop (spatial_substeps.c)."""
+        integrals = [c.integral for c in self.controllers]
+        out = self._native.run(loads, omega_refs, integrals, dt, n)
+        for controller, integral in zip(self.controllers, integrals):
+            controller.integral = integral
+        return out
 
     def _kinematics(self):
         """Body positions, orientations and velocities of the current qpos and qvel

@@ -1,0 +1,1 @@
+../common/rover_loads.h
