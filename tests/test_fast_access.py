@@ -289,7 +289,7 @@ def counted_steps(model):
 
 
 @pytest.mark.parametrize("fmu, python_steps", [("WheelSoil", 1), ("TerrainProfile", 0),
-                                               ("RoverPlanar", 0)])
+                                               ("RoverPlanar", 0), ("RoverSpatial", 0)])
 def test_the_compiled_step_stands_for_the_python_step_with_the_same_numbers(
         fmu, python_steps, monkeypatch):
     """WheelSoil's first step (which may need the all-inputs-zero rule) runs in Python;

@@ -18,6 +18,10 @@ STATES = {
                        "ground.slope": 0.1, "wheel.vy": 0.004}),
     "RoverPlanar": ({}, {"wheel[1].Fz": 100.0, "wheel[2].Fz": 100.0, "wheel[3].Fz": 100.0,
                          "wheel[1].kz": 5e3, "wheel[2].kz": 5e3, "wheel[3].kz": 5e3}),
+    "RoverSpatial": ({}, {**{f"wheel[{i}].Fz": 50.0 for i in range(1, 7)},
+                          **{f"wheel[{i}].kz": 5e3 for i in range(1, 7)},
+                          "wheel[1].Fy": 2.0, "wheel[4].dFy_dvy": -50.0,
+                          "wheel[2].Fx": 3.0, "wheel[5].My": -0.5}),
 }
 
 
@@ -76,14 +80,14 @@ def test_dependencies_tell_what_the_fmu_does(fmu):
         assert set().union(*after.values()) == set().union(*outputs_table.values())
     else:  # exact: terrain output i on x[i] only, the rover's on none
         assert after == outputs_table
-    if name == "RoverPlanar":
+    if name in ("RoverPlanar", "RoverSpatial"):
         assert not any(outputs_table.values())
     if name == "TerrainProfile":
         assert outputs_table["height[2]"] == {"x[2]"} and outputs_table["rms"] == set()
 
 
 FIXED = {"TerrainProfile": ("seed", 7), "WheelSoil": ("soil.n", 1.1),
-         "RoverPlanar": ("gravity", 3.0)}
+         "RoverPlanar": ("gravity", 3.0), "RoverSpatial": ("track", 1.2)}
 
 
 def test_a_fixed_parameter_set_after_initialization_is_an_error_that_sets_nothing(fmu):
@@ -109,7 +113,8 @@ BOUNDS = {"TerrainProfile": {"length": (0.0, 1e5), "resolution": (0.0, 5e4)},
                                                                       1.5707963267948966),
                         "vane.count": (0, None), "slip_v_min": (0.0, None),
                         "soil.n": (0.0, 3.0), "soil.phi": (0.0, 1.5707963267948966)},
-          "RoverPlanar": {"wheels.radius": (0.05, 1.0)}}
+          "RoverPlanar": {"wheels.radius": (0.05, 1.0)},
+          "RoverSpatial": {"track": (0.1, 10.0), "heading.kp": (0.0, 100.0)}}
 
 
 def test_documented_ranges_default_experiment_and_unambiguous_names(fmu):
@@ -143,7 +148,8 @@ def test_documented_ranges_default_experiment_and_unambiguous_names(fmu):
 #: (built with the defaults) must carry its model along.
 STATE_PARAMETERS = {"TerrainProfile": {"surface": 2, "seed": 5, "length": 6.0},
                     "WheelSoil": {"soil.set": 1, "vane.count": 10},
-                    "RoverPlanar": {"gravity": 3.0, "motors.kp": 20.0, "initial.z": 0.149}}
+                    "RoverPlanar": {"gravity": 3.0, "motors.kp": 20.0, "initial.z": 0.149},
+                    "RoverSpatial": {"gravity": 3.0, "motors.kp": 20.0, "track": 1.1}}
 
 
 def state_run(inst, name, k0, steps):
@@ -162,10 +168,11 @@ def state_run(inst, name, k0, steps):
                       "wheel.x": 5e-4 * k, "lead.x": 5e-3 + 5e-4 * k,
                       "lead.sinkage": 6e-3 + 1e-4 * (k % 3), "lead.pressure": 1.2e4})
         else:
-            z = inst.get([f"wheel[{i}].z" for i in (1, 2, 3)])
-            inst.set({**{f"wheel[{i}].Fz": 100.0 + 5e3 * (0.15 - z[i - 1]) for i in (1, 2, 3)},
-                      **{f"wheel[{i}].kz": 5e3 for i in (1, 2, 3)},
-                      **{f"wheel[{i}].Fx": 2.0 for i in (1, 2, 3)}})
+            wheels = (1, 2, 3) if name == "RoverPlanar" else (1, 2, 3, 4, 5, 6)
+            z = inst.get([f"wheel[{i}].z" for i in wheels])
+            inst.set({**{f"wheel[{i}].Fz": 100.0 + 5e3 * (0.15 - z[i - 1]) for i in wheels},
+                      **{f"wheel[{i}].kz": 5e3 for i in wheels},
+                      **{f"wheel[{i}].Fx": 2.0 + 0.1 * i for i in wheels}})
         inst.step(0.01 * k, 0.01)
         rows.append(inst.get(outputs))
     return rows

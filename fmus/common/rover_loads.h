@@ -1,6 +1,7 @@
 /*
- * The rovers' wheel load inside a communication step and their wheel motors, compiled:
- * wheel_load.linearized_wheel_load and drive.WheelSpeedPI.step (fmus/common, shared by
+ * The rovers' wheel load inside a communication step, their internal steps and their
+ * drive, compiled: wheel_load.linearized_wheel_load, stable_internal_step and
+ * substep_count, drive.WheelSpeedPI.step and VehicleSpeedPI.rim_speed (fmus/common, shared by
  * rover_planar and rover_spatial), operation for operation, for the compiled internal
  * steps of both rovers (rover_planar/rover_substeps.c, rover_spatial/spatial_substeps.c;
  * one file, fmus/common/rover_loads.h, in each package through a symlink). The physics
@@ -8,6 +9,8 @@
  */
 #ifndef ROVER_LOADS_H
 #define ROVER_LOADS_H
+
+#include <math.h>
 
 /* the contract's load values per wheel (wheel_load.LOAD_SIZE) */
 enum { LOAD_SIZE = 15 };
@@ -63,6 +66,49 @@ static double motor(const MotorGains* c, double* integral_state, double omega_re
     }
     *integral_state = integral;
     *moment = *moment + damped * (u + *moment) / inertia;
+    return u;
+}
+
+/* wheel_load.stable_internal_step over ``wheels`` wheels of ``stride`` load values */
+static double stable_internal_step(const double* loads, int wheels, int stride,
+                                   double wheel_mass, double min_step) {
+    double largest = 0.0;
+    for (int i = 0; i < wheels; ++i) {
+        const double* L = loads + stride * i;
+        double cz = L[4], fx_vx = L[6], fx_vz = L[7], fz_vx = L[9];
+        double norm = sqrt(fx_vx * fx_vx + fx_vz * fx_vz + fz_vx * fz_vx + cz * cz);
+        if (norm > largest) largest = norm;
+    }
+    if (largest == 0.0) return INFINITY;
+    double step = wheel_mass / largest;
+    return step > min_step ? step : min_step;
+}
+
+/* wheel_load.substep_count (Python's round: half to even, as nearbyint) */
+static long substep_count(double h, double dt_max) {
+    double ratio = h / dt_max;
+    double nearest = nearbyint(ratio);
+    if (nearest >= 1.0 && fabs(ratio - nearest) <= 1e-9 * nearest) return (long)nearest;
+    double up = ceil(ratio);
+    return up < 1.0 ? 1 : (long)up;
+}
+
+/* drive.VehicleSpeedPI.rim_speed; updates *integral_state */
+static double rim_speed(double kp, double ki, double slip_max, double* integral_state,
+                        double v_cmd, double v, double dt) {
+    double error = v_cmd - v;
+    double reach = v_cmd / (1.0 - slip_max);
+    double low = reach >= 0.0 ? 0.0 : reach, high = reach >= 0.0 ? reach : 0.0;
+    double integral = *integral_state + ki * error * dt;
+    double u = v_cmd + kp * error + integral;
+    if (u > high) {
+        if (error > 0.0) integral = *integral_state;
+        u = high;
+    } else if (u < low) {
+        if (error < 0.0) integral = *integral_state;
+        u = low;
+    }
+    *integral_state = integral;
     return u;
 }
 

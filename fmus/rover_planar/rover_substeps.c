@@ -182,48 +182,6 @@ static void point_velocity(const double* body, double xb, double zb, double* vx,
     *vz = body[3] + body[5] * rx;
 }
 
-/* rover_planar.multibody.PlanarRover.stable_step */
-static double stable_step(const RoverStep* r, const double* loads) {
-    double largest = 0.0;
-    for (int i = 0; i < 3; ++i) {
-        const double* L = loads + STATION_SIZE * i;
-        double cz = L[4], fx_vx = L[6], fx_vz = L[7], fz_vx = L[9];
-        double norm = sqrt(fx_vx * fx_vx + fx_vz * fx_vz + fz_vx * fz_vx + cz * cz);
-        if (norm > largest) largest = norm;
-    }
-    if (largest == 0.0) return INFINITY;
-    double step = r->wheel_mass / largest;
-    return step > r->min_step ? step : r->min_step;
-}
-
-/* rover_planar.multibody.substep_count (Python's round: half to even, as nearbyint) */
-static long substep_count(double h, double dt_max) {
-    double ratio = h / dt_max;
-    double nearest = nearbyint(ratio);
-    if (nearest >= 1.0 && fabs(ratio - nearest) <= 1e-9 * nearest) return (long)nearest;
-    double up = ceil(ratio);
-    return up < 1.0 ? 1 : (long)up;
-}
-
-/* rover_planar.drive.VehicleSpeedPI.rim_speed; updates *integral_state */
-static double rim_speed(const RoverStep* r, double* integral_state, double v_cmd, double v,
-                        double dt) {
-    double error = v_cmd - v;
-    double reach = v_cmd / (1.0 - r->loop_slip_max);
-    double low = reach >= 0.0 ? 0.0 : reach, high = reach >= 0.0 ? reach : 0.0;
-    double integral = *integral_state + r->loop_ki * error * dt;
-    double u = v_cmd + r->loop_kp * error + integral;
-    if (u > high) {
-        if (error > 0.0) integral = *integral_state;
-        u = high;
-    } else if (u < low) {
-        if (error < 0.0) integral = *integral_state;
-        u = low;
-    }
-    *integral_state = integral;
-    return u;
-}
-
 /* What a step changes in Chipmunk: the bodies, the joints' impulses, the space's step. */
 typedef struct {
     double body[6][6]; /* x, z, vx, vz, angle, spin */
@@ -286,14 +244,15 @@ int rover_step(RoverStep* r, const double* in, double* out, double h) {
     const double tiny_step = 1e-9;  /* multibody.TINY_STEP: the Python step keeps all */
     if (h > r->h_max || !(h >= tiny_step)) return 1;
     const double* loads = in + 1;
-    double stable = stable_step(r, loads);
+    double stable = stable_internal_step(loads, 3, STATION_SIZE, r->wheel_mass, r->min_step);
     double dt_max = stable < r->dt_max ? stable : r->dt_max; /* Python's min(dt_max, stable) */
     if (!isfinite(h / dt_max)) return 1;
     long n = substep_count(h, dt_max);
     double dt = h / (double)n;
     double loop_integral = r->loop_integral;
     double omega_ref = r->speed_loop
-        ? rim_speed(r, &loop_integral, in[0], r->state[2], h) / r->radius
+        ? rim_speed(r->loop_kp, r->loop_ki, r->loop_slip_max, &loop_integral, in[0],
+                    r->state[2], h) / r->radius
         : in[0] / r->radius;
     Snapshot before;
     take(r, &before);

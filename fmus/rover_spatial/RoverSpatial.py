@@ -10,7 +10,7 @@ from operator import itemgetter
 
 from pythonfmu import Fmi2Slave  # noqa: F401  (pythonfmu looks for it)
 
-from rover_spatial.fmi_support import DiscardStep, LunarSlave
+from rover_spatial.fmi_support import DiscardStep, LunarSlave, NativeStep
 from rover_spatial.linkage import Linkage
 from rover_spatial.rover_interface import (CONTROL, GEOMETRY, LOAD_INPUTS, LOAD_STARTS,
                                            MASSES, MAX_COMMUNICATION_STEP,
@@ -63,6 +63,14 @@ CHASSIS_OUTPUTS = (
                               "force-angle measures with gravity alone (Papadopoulos and "
                               "Rey 1996; 0: tipping over)"),
 )
+
+
+#: The outputs _publish and the compiled step write, in their order (spatial_substeps.c,
+#: spatial_step).
+OUTPUTS = tuple(f"{prefix}[{i}].{key}" for i in WHEEL_IDS for prefix, key in (
+    ("query", "x"), ("wheel", "x"), ("wheel", "z"), ("wheel", "vx"), ("wheel", "vz"),
+    ("wheel", "omega"), ("wheel", "angle"), ("wheel", "vy"), ("motor", "torque"))
+) + tuple(name for name, *_ in CHASSIS_OUTPUTS)
 
 
 class RoverSpatial(LunarSlave):
@@ -142,20 +150,33 @@ class RoverSpatial(LunarSlave):
                               "outputs keep the values of the last valid step") from None
         self._publish(step.az_mean, step.az_peak, step.torque_mean)
 
+    def native_step(self):
+        """The compiled step (SpatialRover.compiled_step): the outputs of _publish, in
+        OUTPUTS' order; the loops' integrals go back and forth with
+        SpatialRover.pull_compiled and push_compiled."""
+        compiled = self.rover.compiled_step(MAX_COMMUNICATION_STEP)
+        if compiled is None:
+            return None
+        function, context = compiled
+        inputs = ("speed_command",) + tuple(f"wheel[{i}].{key}" for i in WHEEL_IDS
+                                            for key, *_ in LOAD_INPUTS + LATERAL_INPUTS)
+        written = [(len(inputs) + k, name) for k, name in enumerate(OUTPUTS)]
+        rover = self.rover
+        return NativeStep(function, context, inputs, len(OUTPUTS), written,
+                          pull=lambda: rover.pull_compiled(context),
+                          push=lambda: rover.push_compiled(context))
+
+    def native_ready(self):
+        """Not after a blow-up: every step is then an error, from Python."""
+        return self._blow_up is None
+
     def _publish(self, az, az_peak, torques):
-        rover, values = self.rover, self._values
+        rover = self.rover
+        published = []
         for i, torque in zip(WHEEL_IDS, torques):
-            x, y, z, vx, vy, vz, omega, angle = rover.wheel_state(i - 1)
-            values[f"query[{i}].x"] = x
-            values.update({f"wheel[{i}].x": x, f"wheel[{i}].z": z, f"wheel[{i}].vx": vx,
-                           f"wheel[{i}].vz": vz, f"wheel[{i}].omega": omega,
-                           f"wheel[{i}].angle": angle, f"wheel[{i}].vy": vy,
-                           f"motor[{i}].torque": torque})
+            x, _, z, vx, vy, vz, omega, angle = rover.wheel_state(i - 1)
+            published += [x, x, z, vx, vz, omega, angle, vy, torque]
         x, y, z, _, vy, _, roll, pitch, yaw = rover.chassis_state()
-        left, right = rover.rocker_angles()
-        values.update({"chassis.x": x, "chassis.y": y, "chassis.z": z,
-                       "chassis.vx": rover.forward_speed(), "chassis.vy": vy,
-                       "chassis.roll": roll, "chassis.pitch": pitch, "chassis.yaw": yaw,
-                       "chassis.az": az, "chassis.az_peak": az_peak,
-                       "rocker.left": left, "rocker.right": right,
-                       "tipover.margin": min(rover.tipover_margins())})
+        published += [x, y, z, rover.forward_speed(), vy, roll, pitch, yaw, az, az_peak,
+                      *rover.rocker_angles(), min(rover.tipover_margins())]
+        self._values.update(zip(OUTPUTS, published))

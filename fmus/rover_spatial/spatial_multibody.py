@@ -36,6 +36,7 @@ Blow-up bounds, checked after every communication step: a non-finite state, a ch
 speed or a wheel's rim speed (relative to its link) above rover_planar's SPEED_LIMIT
 raise :class:`SpatialBlowUp`.
 """
+import ctypes
 import math
 from dataclasses import dataclass
 
@@ -47,7 +48,7 @@ from rover_spatial.drive import VehicleSpeedPI, WheelSpeedPI
 from rover_spatial.fmi_support import load_compiled
 from rover_spatial.spatial_model import (DEFAULT_CHASSIS_WIDTH, DEFAULT_TRACK, SIDES,
                                          WHEEL_NAMES, model_xml)
-from rover_spatial.wheel_load import (LOAD_SIZE, linearized_wheel_load,
+from rover_spatial.wheel_load import (LOAD_SIZE, MIN_INTERNAL_STEP, linearized_wheel_load,
                                       stable_internal_step, substep_count)
 
 #: Speed bound [m/s] (rover_planar.multibody.SPEED_LIMIT: 90 times 200 m/h).
@@ -290,6 +291,64 @@ class SpatialRover:
         """True when the compiled loop runs the internal steps."""
         return self._native is not None
 
+    # -- the FMU's compiled step -----------------------------------------------------
+    def compiled_step(self, h_max):
+        """(``spatial_step`` of the compiled library, its StepContext) where the compiled
+        loop runs, else None: :meth:`advance` and RoverSpatial's outputs in C
+        (spatial_substeps.c, spatial_step), the FMU's compiled step
+        (RoverSpatial.native_step); it declines a step longer than ``h_max`` [s] and a
+        blow-up, the state put back. The context holds the loops' integrals as they are
+        now (:meth:`pull_compiled`, :meth:`push_compiled`); the bodies' state is
+        MuJoCo's, shared. None also where mjModel's opt.timestep is not found
+        (spatial_native.timestep_address)."""
+        if self._native is None:
+            return None
+        function = load_compiled(spatial_native.LIBRARY, "spatial_step", ctypes.c_int)
+        timestep = spatial_native.timestep_address(self.model)
+        library = spatial_native.mujoco_library()
+        if function is None or timestep is None or library is None:
+            return None
+        model, data = self.model, self.data
+        c = spatial_native.StepContext()
+        c.core = ctypes.pointer(self._native.core)
+        for name, symbol in (("get_state", "mj_getState"), ("set_state", "mj_setState"),
+                             ("kinematics", "mj_kinematics"), ("com_pos", "mj_comPos"),
+                             ("com_vel", "mj_comVel")):
+            setattr(c, name, ctypes.cast(getattr(library, symbol), ctypes.c_void_p).value)
+        spec = int(mujoco.mjtState.mjSTATE_INTEGRATION)
+        snapshot = (ctypes.c_double * mujoco.mj_stateSize(model, spec))()
+        c.state_spec, c.snapshot = spec, snapshot
+        c.timestep = ctypes.cast(timestep, ctypes.POINTER(ctypes.c_double))
+        c.qpos = ctypes.cast(data.qpos.ctypes.data, ctypes.POINTER(ctypes.c_double))
+        c.subtree_com = ctypes.cast(data.subtree_com.ctypes.data,
+                                    ctypes.POINTER(ctypes.c_double))
+        c.nq, c.nv, c.chassis = model.nq, model.nv, self._chassis
+        c.carrier[:] = self._carriers
+        c.wheel_qpos[:] = self._wheel_qpos
+        c.rocker_qpos[:] = self._rockers
+        c.h_max, c.dt_max, c.min_step = h_max, self.dt_max, MIN_INTERNAL_STEP
+        c.wheel_mass, c.radius, c.speed_limit = self.masses.wheel_mass, self.radius, SPEED_LIMIT
+        c.heading_gain, c.track = self.heading_gain, self.track
+        loop = self.speed_loop
+        c.speed_loop = loop is not None
+        if loop is not None:
+            c.loop_kp, c.loop_ki, c.loop_slip_max = loop.kp, loop.ki, loop.slip_max
+        self._step_keep = (snapshot, c)
+        self.push_compiled(c)
+        return function, c
+
+    def pull_compiled(self, context):
+        """Take the loops' integrals the compiled steps left in ``context``."""
+        for controller, integral in zip(self.controllers, context.integral):
+            controller.integral = integral
+        if self.speed_loop is not None:
+            self.speed_loop.integral = context.loop_integral
+
+    def push_compiled(self, context):
+        """Give ``context`` this rover's loops' integrals."""
+        context.integral[:] = [c.integral for c in self.controllers]
+        context.loop_integral = 0.0 if self.speed_loop is None else self.speed_loop.integral
+
     def _body_id(self, name):
         return mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, name)
 
@@ -443,7 +502,8 @@ class SpatialRover:
         data = self.data
         if not (np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))):
             raise SpatialBlowUp(f"the state is not finite at t = {data.time!r} s")
-        chassis = float(np.linalg.norm(data.qvel[:3]))
+        vx, vy, vz = map(float, data.qvel[:3])
+        chassis = math.sqrt(vx * vx + vy * vy + vz * vz)  # as spatial_substeps.c
         rim = max(abs(float(data.qvel[d])) for d in self._wheel_dof) * self.radius
         for what, speed in (("the chassis", chassis), ("a wheel's rim", rim)):
             if speed > SPEED_LIMIT:

@@ -104,6 +104,11 @@ class NativeSubsteps:
         function.argtypes = (ctypes.POINTER(NativeCore), _DOUBLES, _DOUBLES, _DOUBLES,
                              ctypes.c_double, ctypes.c_long, _DOUBLES)
 
+    @property
+    def core(self):
+        """The C struct NativeCore of this rover (the compiled step's too)."""
+        return self._core
+
     def run(self, loads, omega_refs, integrals, dt, n):
         """The results of :meth:`SpatialRover._python_substeps`; ``integrals`` (the
         motors' integrals, a list) is updated in place."""
@@ -114,3 +119,55 @@ class NativeSubsteps:
                        self._out)
         integrals[:] = self._integrals[:]
         return list(self._out)
+
+
+class StepContext(ctypes.Structure):
+    """Mirror of the C struct ``StepContext`` in spatial_substeps.c."""
+    _fields_ = [("core", ctypes.POINTER(NativeCore)),
+                ("get_state", ctypes.c_void_p), ("set_state", ctypes.c_void_p),
+                ("kinematics", ctypes.c_void_p), ("com_pos", ctypes.c_void_p),
+                ("com_vel", ctypes.c_void_p), ("state_spec", ctypes.c_int),
+                ("snapshot", _DOUBLES), ("timestep", _DOUBLES), ("qpos", _DOUBLES),
+                ("subtree_com", _DOUBLES), ("nq", ctypes.c_long), ("nv", ctypes.c_long),
+                ("chassis", ctypes.c_long), ("carrier", ctypes.c_long * WHEELS),
+                ("wheel_qpos", ctypes.c_long * WHEELS), ("rocker_qpos", ctypes.c_long * 2),
+                ("h_max", ctypes.c_double), ("dt_max", ctypes.c_double),
+                ("min_step", ctypes.c_double), ("wheel_mass", ctypes.c_double),
+                ("radius", ctypes.c_double), ("speed_limit", ctypes.c_double),
+                ("heading_gain", ctypes.c_double), ("track", ctypes.c_double),
+                ("speed_loop", ctypes.c_long), ("loop_kp", ctypes.c_double),
+                ("loop_ki", ctypes.c_double), ("loop_slip_max", ctypes.c_double),
+                ("loop_integral", ctypes.c_double),
+                ("integral", ctypes.c_double * WHEELS)]
+
+
+#: The bytes of mjModel searched for its opt.timestep (timestep_address): the struct's
+#: size fields and mjOption come first, and the struct is far longer than this.
+MODEL_SEARCH = 4096
+
+
+def timestep_address(model):
+    """The address of ``model``'s opt.timestep in MuJoCo's mjModel, or None where it is
+    not found: the Python bindings give no address of mjOption, so it is searched for
+    among the first MODEL_SEARCH bytes of mjModel as the one double that takes two probe
+    values set through the bindings, which must then read back the value written there.
+    The model's timestep is restored."""
+    saved = model.opt.timestep
+    base = model._address
+    hits = None
+    try:
+        for probe in (1.2345678901234567e-4, 7.654321098765432e-3):
+            model.opt.timestep = probe
+            raw = ctypes.string_at(base, MODEL_SEARCH)
+            found = {k for k in range(0, MODEL_SEARCH - 7, 8)
+                     if struct.unpack_from("d", raw, k)[0] == probe}
+            hits = found if hits is None else hits & found
+        if len(hits) != 1:
+            return None
+        address = base + hits.pop()
+        ctypes.c_double.from_address(address).value = 2.5e-3
+        if model.opt.timestep != 2.5e-3:
+            return None
+        return address
+    finally:
+        model.opt.timestep = saved

@@ -38,6 +38,34 @@ typedef struct {
     MotorGains gains;
 } NativeCore;
 
+/* mujoco.mj_getState / mj_setState, mj_kinematics, mj_comPos, mj_comVel */
+typedef void (*state_fn)(const void* model, void* data, double* state, int spec);
+typedef void (*stage_fn)(const void* model, void* data);
+
+/* Mirrors rover_spatial.spatial_native.StepContext (ctypes): what the whole compiled step
+ * needs beyond the internal steps' NativeCore. */
+typedef struct {
+    const NativeCore* core;
+    state_fn get_state, set_state;
+    stage_fn kinematics, com_pos, com_vel;
+    int state_spec;          /* mjSTATE_INTEGRATION */
+    double* snapshot;        /* mj_stateSize(mjSTATE_INTEGRATION) doubles */
+    double* timestep;        /* &mjModel.opt.timestep */
+    const double* qpos;      /* mjData.qpos */
+    const double* subtree_com;
+    long nq, nv;
+    long chassis;            /* the chassis' body id */
+    long carrier[WHEELS];    /* each wheel's carrier body id */
+    long wheel_qpos[WHEELS]; /* its hinge's qpos address */
+    long rocker_qpos[2];     /* the rockers' (left, right) */
+    double h_max, dt_max, min_step, wheel_mass, radius, speed_limit;
+    double heading_gain, track;
+    long speed_loop;         /* 1: the speed loop sets the rim speed */
+    double loop_kp, loop_ki, loop_slip_max;
+    double loop_integral;    /* the state of the compiled step: the loops' integrals */
+    double integral[WHEELS];
+} StepContext;
+
 /*
  * n internal steps of dt: loads (WHEELS x LOAD_VALUES: the contract's 15, z0, vx0, vz0,
  * omega0, the two-slope law, then Fy, dFy/dz, dFy/dvx, dFy/dvz, dFy/dvy, vy0),
@@ -99,4 +127,130 @@ void spatial_substeps(const NativeCore* c, const double* loads, const double* om
     out[1] = vc;
     out[2] = peak;
     for (int k = 0; k < WHEELS; ++k) out[3 + k] = sums[k];
+}
+
+/* spatial_multibody.euler_angles: roll, pitch (nose up), yaw of the quaternion q */
+static void euler_angles(const double* q, double* roll, double* pitch, double* yaw) {
+    double w = q[0], x = q[1], y = q[2], z = q[3];
+    *roll = atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y));
+    double sine = 2.0 * (w * y - z * x);
+    sine = -1.0 > (sine < 1.0 ? sine : 1.0) ? -1.0 : (sine < 1.0 ? sine : 1.0);
+    *yaw = atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z));
+    *pitch = -asin(sine);
+}
+
+/* spatial_multibody.tipover_margin */
+static double tipover_margin(const double* com, const double* front, const double* rear,
+                             const double* inside) {
+    double ax = front[0], ay = front[1], az = front[2];
+    double ex = rear[0] - ax, ey = rear[1] - ay, ez = rear[2] - az;
+    double norm = sqrt(ex * ex + ey * ey + ez * ez);
+    ex = ex / norm; ey = ey / norm; ez = ez / norm;
+    double ux = -ez * ex, uy = -ez * ey, uz = 1.0 - ez * ez;
+    norm = sqrt(ux * ux + uy * uy + uz * uz);
+    ux = ux / norm; uy = uy / norm; uz = uz / norm;
+    double wx = ey * uz - ez * uy, wy = ez * ux - ex * uz, wz = ex * uy - ey * ux;
+    double ix = inside[0] - ax, iy = inside[1] - ay, iz = inside[2] - az;
+    if (ix * wx + iy * wy + iz * wz < 0.0) { wx = -wx; wy = -wy; wz = -wz; }
+    double dx = com[0] - ax, dy = com[1] - ay, dz = com[2] - az;
+    return atan2(dx * wx + dy * wy + dz * wz, dx * ux + dy * uy + dz * uz);
+}
+
+/*
+ * RoverSpatial's compiled step (fmus/common/status_shim.c, "Compiled step"), as
+ * RoverSpatial.step: in = speed_command, then the WHEELS x LOAD_VALUES load inputs; out =
+ * RoverSpatial's outputs in the order of its OUTPUTS (per wheel query x, x, z, vx, vz,
+ * omega, angle, vy, motor torque; then chassis x, y, z, vx, vy, roll, pitch, yaw, az,
+ * az_peak, rocker left and right, tip-over margin). Declines (returns 1, the state put
+ * back: the Python step reports it) a step longer than h_max and a blow-up.
+ */
+int spatial_step(StepContext* r, const double* in, double* out, double h) {
+    const NativeCore* c = r->core;
+    if (h > r->h_max) return 1;
+    const double* loads = in + 1;
+    double stable = stable_internal_step(loads, WHEELS, LOAD_VALUES, r->wheel_mass,
+                                         r->min_step);
+    double dt_max = stable < r->dt_max ? stable : r->dt_max; /* Python's min(dt_max, stable) */
+    if (!isfinite(h / dt_max)) return 1;
+    long n = substep_count(h, dt_max);
+    double dt = h / (double)n;
+    r->get_state(c->model, c->data, r->snapshot, r->state_spec);
+    *r->timestep = dt;
+    double roll, pitch, yaw;
+    euler_angles(r->qpos + 3, &roll, &pitch, &yaw);
+    double loop_integral = r->loop_integral;
+    double rim = in[0];
+    if (r->speed_loop) {
+        double forward = c->qvel[0] * cos(yaw) + c->qvel[1] * sin(yaw);
+        rim = rim_speed(r->loop_kp, r->loop_ki, r->loop_slip_max, &loop_integral, in[0],
+                        forward, h);
+    }
+    double turn = r->heading_gain * yaw * 0.5 * r->track;
+    double omega_ref[WHEELS], integral[WHEELS], sub[3 + WHEELS];
+    for (int k = 0; k < WHEELS; ++k) {
+        omega_ref[k] = (rim + (k < 3 ? 1.0 : -1.0) * turn) / r->radius;
+        integral[k] = r->integral[k];
+    }
+    spatial_substeps(c, loads, omega_ref, integral, dt, n, sub);
+    r->kinematics(c->model, c->data);
+    r->com_pos(c->model, c->data);
+    r->com_vel(c->model, c->data);
+    /* SpatialRover._check_bounds */
+    int finite = 1;
+    for (long k = 0; k < r->nq; ++k) finite = finite && isfinite(r->qpos[k]);
+    for (long k = 0; k < r->nv; ++k) finite = finite && isfinite(c->qvel[k]);
+    double chassis = sqrt(c->qvel[0] * c->qvel[0] + c->qvel[1] * c->qvel[1]
+                          + c->qvel[2] * c->qvel[2]);
+    double rim_max = 0.0;
+    for (int k = 0; k < WHEELS; ++k) {
+        double spin = fabs(c->qvel[c->dof[k]]);
+        if (spin > rim_max) rim_max = spin;
+    }
+    if (!finite || chassis > r->speed_limit || rim_max * r->radius > r->speed_limit) {
+        r->set_state(c->model, c->data, r->snapshot, r->state_spec);
+        r->kinematics(c->model, c->data);
+        r->com_pos(c->model, c->data);
+        r->com_vel(c->model, c->data);
+        return 1;
+    }
+    r->loop_integral = loop_integral;
+    for (int k = 0; k < WHEELS; ++k) r->integral[k] = integral[k];
+    /* RoverSpatial._publish */
+    double velocity[6], bottom[WHEELS][3];
+    for (int k = 0; k < WHEELS; ++k) {
+        long w = c->wheel[k];
+        c->object_velocity(c->model, c->data, c->body_type, (int)w, velocity, 0);
+        double ax = c->xmat[9 * w + 1], ay = c->xmat[9 * w + 4], az = c->xmat[9 * w + 7];
+        double norm = sqrt(ax * ax + ay * ay);
+        double fx_ = ay / norm, fy_ = -ax / norm;
+        double lx_ = -fy_, ly_ = fx_;
+        const double* carrier = c->xmat + 9 * r->carrier[k];
+        double* o = out + 9 * k;
+        o[0] = o[1] = c->xpos[3 * w];
+        o[2] = c->xpos[3 * w + 2];
+        o[3] = velocity[3] * fx_ + velocity[4] * fy_;
+        o[4] = velocity[5];
+        o[5] = velocity[0] * ax + velocity[1] * ay + velocity[2] * az;
+        o[6] = r->qpos[r->wheel_qpos[k]] + atan2(carrier[2], carrier[8]);
+        o[7] = velocity[3] * lx_ + velocity[4] * ly_;
+        o[8] = sub[3 + k] / (double)n;
+        bottom[k][0] = c->xpos[3 * w];
+        bottom[k][1] = c->xpos[3 * w + 1];
+        bottom[k][2] = c->xpos[3 * w + 2] - r->radius;
+    }
+    euler_angles(r->qpos + 3, &roll, &pitch, &yaw);
+    double* ch = out + 9 * WHEELS;
+    ch[0] = r->qpos[0]; ch[1] = r->qpos[1]; ch[2] = r->qpos[2];
+    ch[3] = c->qvel[0] * cos(yaw) + c->qvel[1] * sin(yaw);
+    ch[4] = c->qvel[1];
+    ch[5] = roll; ch[6] = pitch; ch[7] = yaw;
+    ch[8] = (sub[1] - sub[0]) / h;
+    ch[9] = sub[2];
+    ch[10] = -r->qpos[r->rocker_qpos[0]];
+    ch[11] = -r->qpos[r->rocker_qpos[1]];
+    const double* com = r->subtree_com + 3 * r->chassis;
+    double left = tipover_margin(com, bottom[0], bottom[2], bottom[3]);
+    double right = tipover_margin(com, bottom[3], bottom[5], bottom[0]);
+    ch[12] = right < left ? right : left;
+    return 0;
 }
