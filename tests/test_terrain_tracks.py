@@ -23,23 +23,54 @@ def test_the_left_track_is_the_centre_line_bit_for_bit(surface):
     assert np.array_equal(heights(surface, 1), heights(surface, 0))
 
 
-@pytest.mark.parametrize("surface", ["smooth_mare", "rough_mare", "rough_upland"])
-def test_the_right_track_is_another_realisation_of_the_same_psd(surface):
-    model = psd.MODELS[surface]
+def power_law(w):
+    """A one-sided PSD G = 1e-4 n^-w [m^3]."""
+    return lambda n: 1e-4 * np.asarray(n, dtype=float) ** -w
+
+
+def test_the_isotropic_coherence_has_its_closed_forms():
+    """Matern: exp(-a) for w = 1, a K_1(a) for w = 2 (a = 2 pi n b), 1 at b = 0, and 0
+    on a plateau (w = 0)."""
+    from scipy.special import k1
+    n = np.array([0.05, 0.2, 1.0, 3.0])
+    a = 2 * np.pi * n * 0.8
+    assert synthesis.isotropic_coherence(power_law(1.0), n, 0.8) == pytest.approx(np.exp(-a), rel=1e-6)
+    assert synthesis.isotropic_coherence(power_law(2.0), n, 0.8) == pytest.approx(a * k1(a), rel=1e-6)
+    assert np.all(synthesis.isotropic_coherence(power_law(2.0), n, 0.0) == 1.0)
+    assert np.all(synthesis.isotropic_coherence(lambda f: np.full_like(f, 1e-3), n, 0.8) == 0.0)
+    assert synthesis.log_slope(power_law(3.3), n) == pytest.approx(3.3, rel=1e-6)
+
+
+def test_beside_itself_the_right_track_is_the_left_one():
+    model = psd.MODELS["rough_mare"]
     left = synthesis.synthesize(model, 10.0, 200, 3)
-    right = synthesis.synthesize(model, 10.0, 200, 3, stream=1)
-    # the same harmonic amplitudes, other phases: the same mean square (Parseval), but
-    # for the Nyquist term, whose real part carries cos(phase)
-    assert np.mean(right ** 2) == pytest.approx(np.mean(left ** 2), rel=1e-5)
-    assert not np.allclose(left, right)
-    # independent phases (a 10 m profile holds few of the long waves that carry most of
-    # the variance, so one pair of profiles' correlation scatters widely: the phases
-    # are what is drawn): 10 000 of each stream, correlation within 4 sigma of 0
-    first, second = (synthesis.random_phases(10_000, 3, k) for k in (0, 1))
-    assert abs(np.corrcoef(first, second)[0, 1]) < 0.04
+    assert synthesis.synthesize_track(model, 10.0, 200, 3, 0.0) == pytest.approx(left, abs=1e-15)
+
+
+@pytest.mark.parametrize("surface", ["smooth_mare", "rough_mare", "rough_upland"])
+def test_the_right_track_has_the_psd_and_the_coherence_of_an_isotropic_surface(surface):
+    """Over 200 seeds: the right track's mean power per harmonic is G's (within 15 %),
+    its mean cross-spectrum with the left track rho G (within 0.1 G)."""
+    model, length, n_int, b = psd.MODELS[surface], 10.0, 200, 1.0
+    amplitudes = synthesis.harmonic_amplitudes(model, length, n_int)
+    power = amplitudes ** 2 / 2.0
+    rho = synthesis.isotropic_coherence(
+        model, synthesis.harmonic_frequencies(length, n_int), b)
+    own, cross = np.zeros(power.size), np.zeros(power.size)
+    seeds = range(200)
+    for seed in seeds:
+        left = np.fft.rfft(synthesis.synthesize(model, length, n_int, seed))[1:]
+        right = np.fft.rfft(synthesis.synthesize_track(model, length, n_int, seed, b))[1:]
+        # a harmonic of amplitude A has |X|^2 = (N A / 2)^2: its power A^2 / 2 = 2 |X|^2 / N^2
+        own += 2.0 * np.abs(right) ** 2 / n_int ** 2
+        cross += 2.0 * np.real(left * np.conj(right)) / n_int ** 2
+    own, cross = own / len(seeds), cross / len(seeds)
+    k = slice(0, 20)  # the first 20 harmonics (2 Hz wavelength and up), the tall ones
+    assert own[k] == pytest.approx(power[k], rel=0.15)
+    assert np.all(np.abs(cross[k] / power[k] - rho[k]) < 0.1)
+    assert rho[0] > 0.8 and rho[19] < 0.05  # 10 m waves shared, 0.5 m ones not
     assert not np.array_equal(heights(surface, 2), heights(surface, 1))
-    # the stream is part of the seed: the same inputs, the same track
-    assert np.array_equal(heights(surface, 2), heights(surface, 2))
+    assert np.array_equal(heights(surface, 2), heights(surface, 2))  # the seed's, each time
 
 
 def test_the_one_sided_obstacle_is_under_the_left_track_only():

@@ -227,12 +227,13 @@ def section_heights(surface, seed, length, n_intervals, obstacle=None, track=0,
     The tracks: 0 the centre line (the planar rover's path); 1 and 2 the left and right
     wheel tracks of a rover whose wheel planes are ``track_width`` apart. Left is the
     centre line's profile on every surface but the landing area, so that a spatial rover's
-    left wheels meet what the planar rover meets. Right: on a PSD surface an independent
-    realisation of the same PSD (the seed's second phase stream: zero cross-correlation
-    between the tracks, the simplest statement of the paper, which gives one PSD per
-    surface and nothing across; synthesis.random_phases); the one-sided obstacle is not
-    under it (flat ground), the two-sided one is; on the landing area both are cuts of
-    the same generated area at y = +-track_width / 2 (landing_area.cut_profile).
+    left wheels meet what the planar rover meets. Right: on a PSD surface the parallel
+    track ``track_width`` beside it on an isotropic surface of the same PSD
+    (synthesis.synthesize_track: long waves common to both tracks, short ones
+    independent; the paper gives one PSD per surface and nothing across it, isotropy is
+    our statement); the one-sided obstacle is not under it (flat ground), the two-sided
+    one is; on the landing area both are cuts of the same generated area at
+    y = +-track_width / 2 (landing_area.cut_profile).
 
     Parameters
     ----------
@@ -270,8 +271,11 @@ def section_heights(surface, seed, length, n_intervals, obstacle=None, track=0,
     if surface in obstacles.DEFAULTS:
         return obstacle.heights(np.arange(n_intervals + 1) * dx)
     if surface in psd.MODELS:
-        stream = 1 if TRACKS[track] == "right" else 0
-        period = synthesis.synthesize(psd.MODELS[surface], length, n_intervals, seed, stream)
+        if TRACKS[track] == "right":
+            period = synthesis.synthesize_track(psd.MODELS[surface], length, n_intervals,
+                                                seed, track_width)
+        else:
+            period = synthesis.synthesize(psd.MODELS[surface], length, n_intervals, seed)
         raw = np.append(period, period[0])
     else:  # landing_area
         y = {"centre": 0.0, "left": 0.5 * track_width, "right": -0.5 * track_width}
