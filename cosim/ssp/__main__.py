@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from cosim import cli
+from cosim import cli, master
 from cosim.ssp.cases import (STANDARD_SPEEDS, STANDARD_SURFACES, check_case,
                              standard_cases, standard_step)
 from cosim.ssp.container import write_container
@@ -30,9 +30,12 @@ def main(argv=None):
     write.add_argument("--seed", type=int, default=1, help="terrain seed (default 1)")
     write.add_argument("--step", type=float, default=None,
                        help="communication step in s (default: "
-                            f"{standard_step():g}, half the smallest default step of the "
-                            "surfaces: one SSP has one step, and Jacobi engines need half "
-                            "the step of our master)")
+                            f"{standard_step():g}, a quarter of the smallest default step of "
+                            "the surfaces: one SSP has one step, and Jacobi engines need a "
+                            "shorter one than our master)")
+    write.add_argument("--rover", choices=master.ROVERS, default="planar",
+                       help="the system: planar (RoverPlanar, the default) or spatial "
+                            "(RoverSpatial on two TerrainProfile tracks, six WheelSoil)")
     check = sub.add_parser("check", help="validate an SSP and list its parameter sets")
     check.add_argument("file")
     container = sub.add_parser("container", help="pack a parameter set of an SSP into one "
@@ -43,7 +46,7 @@ def main(argv=None):
     args = parser.parse_args(argv)
     try:
         if args.command == "write":
-            cases = standard_cases(args.length, args.seed, args.step)
+            cases = standard_cases(args.length, args.seed, args.step, args.rover)
             for case in cases.values():
                 check_case(case)
             out = Path(args.out)

@@ -3,7 +3,7 @@ parameters of a case, and the case of a parameter set read back.
 """
 import math
 
-from cosim import cli, master
+from cosim import cli, master, systems
 from cosim.ssp.safe_xml import SspError
 
 #: Surfaces and speeds [m/h] of the standard parameter sets.
@@ -31,11 +31,12 @@ def standard_step():
     return 0.25 * min(master.default_step(surface) for surface in STANDARD_SURFACES)
 
 
-def standard_cases(length=10.0, seed=1, step=None):
+def standard_cases(length=10.0, seed=1, step=None, rover="planar"):
     """{set name: Case} of the standard sets: STANDARD_SURFACES x STANDARD_SPEEDS, at
-    ``step`` [s] (default: standard_step())."""
+    ``step`` [s] (default: standard_step()), on ``rover`` (master.ROVERS)."""
     step = standard_step() if step is None else step
-    cases = [master.Case(surface=s, speed=v, length=length, seed=seed, step=step)
+    cases = [master.Case(surface=s, speed=v, length=length, seed=seed, step=step,
+                         rover=rover)
              for s in STANDARD_SURFACES for v in STANDARD_SPEEDS]
     return {set_name(c): c for c in cases}
 
@@ -46,7 +47,7 @@ def check_case(case):
     command line's range, its run within MAX_STEPS (master.check_run_size). An
     archive holds only such cases (issue 25: a negative seed, a 1e6 m section, a speed of
     1e9 m/s made archives that `check` called valid and no one could run)."""
-    case.parameters(master.soil_codes())
+    systems.parameters(case, master.soil_codes())
     cli.check_speed(case.speed)
     if not 0 <= case.seed <= cli.MAX_SEED:
         raise ValueError(f"seed {case.seed} is out of range: must be an integer in "
@@ -56,13 +57,14 @@ def check_case(case):
 
 
 def case_parameters(case):
-    """{instance: {variable: value}} that the master applies for ``case``."""
-    params = case.parameters(master.soil_codes())
+    """{instance: {variable: value}} that the master applies for ``case`` (on its rover's
+    system, cosim.systems)."""
+    params = systems.parameters(case, master.soil_codes())
     params["rover"].setdefault("speed_command", case.speed * master.MPH)
     return params
 
 
-def case_from_parameters(values, step):
+def case_from_parameters(values, step, kind="planar"):
     """The Case whose parameters (:func:`case_parameters`) are ``values``.
 
     Parameters
@@ -71,8 +73,25 @@ def case_from_parameters(values, step):
         {instance: {variable: value}} of one parameter set.
     step : float
         Communication step [s].
+    kind : str
+        The system's rover (master.ROVERS): the spatial one's sets hold the case on both
+        tracks (cosim.spatial.parameters), which must agree.
     """
     values = {name: dict(v) for name, v in values.items()}
+    wheels = master.WHEELS
+    if kind == "spatial":
+        from cosim import spatial
+        wheels = spatial.WHEELS
+        for terrain_name, side in spatial.TRACKS.items():
+            given = values.get(terrain_name, {}).pop("track.side", None)
+            if given is not None and int(given) != side:
+                raise SspError(f"{terrain_name}.track.side = {given}: the spatial system's "
+                               f"{terrain_name} is track {side}")
+        right = values.get("terrain_right", {})
+        for var in ("surface", "seed", "length"):
+            if var in right and right.pop(var) != values.get("terrain", {}).get(var):
+                raise SspError(f"terrain_right.{var} differs from terrain.{var}: the two "
+                               "tracks are one surface")
     terrain = values.get("terrain", {})
     rover = values.get("rover", {})
     surfaces = {code: name for name, code in master.SURFACES.items()}
@@ -91,12 +110,12 @@ def case_from_parameters(values, step):
     if speed * master.MPH != command:  # keep the exact command of the set
         rover["speed_command"] = command
     case = master.Case(surface=surfaces[code], speed=speed, length=float(terrain.pop("length")),
-                       seed=int(terrain.pop("seed")), step=float(step))
-    soils = {values.get(f"wheel{i}", {}).get("soil.set") for i in master.WHEELS}
+                       seed=int(terrain.pop("seed")), step=float(step), rover=kind)
+    soils = {values.get(f"wheel{i}", {}).get("soil.set") for i in wheels}
     names = {code: name for name, code in master.soil_codes().items()}
     if len(soils) == 1 and None not in soils and int(next(iter(soils))) in names:
         case.soil = names[int(soils.pop())]
-        for i in master.WHEELS:
+        for i in wheels:
             del values[f"wheel{i}"]["soil.set"]
     case.settings = {name: v for name, v in values.items() if v}
     return case

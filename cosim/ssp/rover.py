@@ -3,25 +3,33 @@ parameter sets read as cases, run with the master on the archive's FMUs.
 """
 import tempfile
 
-from cosim import master
+from cosim import master, spatial, systems
 from cosim.ssp.cases import case_from_parameters, check_case
 from cosim.ssp.read import read_ssp
 from cosim.ssp.safe_xml import SspError
 
 
 def check_rover_system(system):
-    """SspError unless the SSP is the rover system the master runs."""
+    """The rover of the SSP's system (master.ROVERS: "planar", cosim.master's system, or
+    "spatial", cosim.spatial's); SspError unless it is one of them, instances and
+    connections."""
     models = {inst: fmu.model for inst, fmu in system.components.items()}
-    if models != master.INSTANCES:
+    known = {"planar": (master.INSTANCES, master.connections()),
+             "spatial": (spatial.INSTANCES, spatial.connections())}
+    rover = next((r for r, (instances, _) in known.items() if models == instances), None)
+    if rover is None:
         raise SspError(f"{system.path.name} is not the rover system: its components are "
-                       f"{models}, the master needs {master.INSTANCES}")
-    missing = set(master.connections()) - set(system.connections)
-    extra = set(system.connections) - set(master.connections())
+                       f"{models}, the master needs {master.INSTANCES} (or the spatial "
+                       f"rover's {spatial.INSTANCES})")
+    links = known[rover][1]
+    missing = set(links) - set(system.connections)
+    extra = set(system.connections) - set(links)
     if missing or extra:
         first = sorted(missing or extra)[0]
         raise SspError(f"{system.path.name} is not the rover system: connection "
                        f"{first[0]}.{first[1]} -> {first[2]}.{first[3]} is "
                        f"{'missing' if missing else 'not part of it'}")
+    return rover
 
 
 def load_case(path, parameter_set=None):
@@ -30,7 +38,7 @@ def load_case(path, parameter_set=None):
     ``parameter_set`` None: the set the system binds (the default case).
     """
     system = read_ssp(path)
-    check_rover_system(system)
+    rover = check_rover_system(system)
     name = parameter_set
     if name is None:
         if len(system.bound) != 1 or system.bound[0] is None:
@@ -40,7 +48,7 @@ def load_case(path, parameter_set=None):
     if system.step is None:
         raise SspError(f"{system.path.name} gives no communication step (DefaultExperiment "
                        "annotation osp:FixedStepAlgorithm baseStepSize)")
-    case = case_from_parameters(system.parameters(name), system.step)
+    case = case_from_parameters(system.parameters(name), system.step, rover)
     try:
         check_case(case)
     except ValueError as exc:
@@ -55,8 +63,8 @@ def simulate_case(system, case, workdir=None, progress=None, max_time=None, reco
     ``progress``, ``max_time`` [s] and ``record`` are those of master.simulate."""
     with tempfile.TemporaryDirectory(prefix="ssp_", dir=workdir) as folder:
         backend = master.FmiBackend(system.extract_fmus(folder))
-        return master.simulate(case, backend, progress=progress, max_time=max_time,
-                               record=record)
+        return systems.simulate(case, backend, progress=progress, max_time=max_time,
+                                record=record)
 
 
 def simulate_ssp(path, parameter_set=None, workdir=None, progress=None, max_time=None):

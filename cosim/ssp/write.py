@@ -264,18 +264,29 @@ def write_ssp(path, cases, default=None, fmus=None):
     if len(steps) != 1:
         raise ValueError(f"all cases of one SSP need the same communication step; got "
                          f"{', '.join(f'{s:g}' for s in sorted(steps))} s")
+    rovers = {c.rover for c in cases.values()}
+    if len(rovers) != 1:
+        raise ValueError(f"all cases of one SSP need the same rover; got "
+                         f"{', '.join(sorted(rovers))}")
+    rover = rovers.pop()
+    # the system: the planar rover's (cosim.master) or the spatial one's (cosim.spatial)
+    system, connections, name = master.INSTANCES, master.connections(), "lunar_rover"
+    if rover == "spatial":
+        from cosim import spatial
+        system, connections, name = (spatial.INSTANCES, spatial.connections(),
+                                     "lunar_rover_spatial")
     if default is None:
         default = DEFAULT_SET if DEFAULT_SET in cases else next(iter(cases))
     if fmus is None:
         from cosim.build import ensure_fmu
-        fmus = {name: ensure_fmu(name) for name in set(master.INSTANCES.values())}
-    instances = {inst: fmus[name] for inst, name in master.INSTANCES.items()}
+        fmus = {fmu: ensure_fmu(fmu) for fmu in set(system.values())}
+    instances = {inst: fmus[fmu] for inst, fmu in system.items()}
     sets = {key: case_parameters(c) for key, c in cases.items()}
     descriptions = {key: (f"{c.surface} at {c.speed:g} m/h, section {c.length:g} m, seed "
                           f"{c.seed}; stop time {nominal_stop_time(c):.4g} s (covers the analysis window)")
                     for key, c in cases.items()}
     if default not in cases:
         raise ValueError(f"default parameter set {default!r} is not among {', '.join(cases)}")
-    return write_system(path, instances, master.connections(), sets, default,
+    return write_system(path, instances, connections, sets, default,
                         steps.pop(), nominal_stop_time(cases[default]), descriptions,
-                        name="lunar_rover")
+                        name=name)

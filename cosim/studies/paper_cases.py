@@ -25,7 +25,7 @@ from pathlib import Path
 if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
-from cosim import cli, master  # noqa: E402
+from cosim import cli, master, systems  # noqa: E402
 from cosim.outputs import run_summary  # noqa: E402
 from cosim.experiment.report import paper_value  # noqa: E402
 from cosim.runs import (parse_mount, prepare, run_record, save, save_failure,  # noqa: E402
@@ -38,18 +38,19 @@ CASES = (("flat", 200.0), ("obstacle_two_side", 200.0), ("obstacle_one_side", 20
          ("rough_mare", 200.0), ("rough_upland", 100.0), ("rough_upland", 200.0))
 
 
-def paper_cases(length=None, seed=1, step=None, cases=CASES, mounts=()):
+def paper_cases(length=None, seed=1, step=None, cases=CASES, mounts=(), rover="planar"):
     """The master.Case of each (surface, speed) of ``cases`` (with the mount points
-    ``mounts``, (name, x, z)), checked (ValueError naming the bad value) before any is
-    run."""
+    ``mounts``, (name, x, z), on ``rover``), checked (ValueError naming the bad value)
+    before any is run."""
     out = []
     for surface, speed in cases:
-        case = master.Case(surface=surface, speed=speed, seed=seed, mounts=tuple(mounts))
+        case = master.Case(surface=surface, speed=speed, seed=seed, mounts=tuple(mounts),
+                           rover=rover)
         if length is not None:
             case.length = length
         if step is not None:
             case.step = step
-        case.parameters(master.soil_codes())
+        systems.parameters(case, master.soil_codes())
         out.append(case)
     return out
 
@@ -70,8 +71,8 @@ def run_cases(out, cases, echo=print, flag=None):
             with staged(folder) as staging:
                 try:
                     with flag.deferred() if flag is not None else nullcontext():
-                        result = master.simulate(case, progress=flag and flag.check,
-                                                 record=streamed_record(staging, case))
+                        result = systems.simulate(case, progress=flag and flag.check,
+                                                  record=streamed_record(staging, case))
                 except master.SimulationFailed as exc:
                     failure = exc
                     save_failure(exc.result, staging, run_record(case, "fmi"), exc)
@@ -165,6 +166,22 @@ def environment_table(rows):
     return "\n" + "\n".join(lines) + "\n"
 
 
+def attitude_table(rows):
+    """Markdown table of the spatial rover's attitude in each run (summary.json's
+    peak_roll_deg, peak_pitch_deg, min_tipover_margin_deg); empty for the planar rover."""
+    if not any(not isinstance(f, str) and "peak_roll_deg" in f for _, _, f in rows):
+        return ""
+    lines = ["| surface | speed [m/h] | peak roll [deg] | peak pitch [deg] | "
+             "smallest tip-over margin [deg] |", "|---|---|---|---|---|"]
+    for surface, speed, figures in rows:
+        if isinstance(figures, str):
+            continue
+        lines.append(f"| {surface} | {speed:g} | {figures['peak_roll_deg']:.2f} | "
+                     f"{figures['peak_pitch_deg']:.2f} | "
+                     f"{figures['min_tipover_margin_deg']:.1f} |")
+    return "\n" + "\n".join(lines) + "\n"
+
+
 def _mg(value_g, spec):
     """A value in g as mg for the table; a dash where there is none (a rover that did
     not move has no terrain band)."""
@@ -186,11 +203,15 @@ def main(argv=None):
                         help="a mount point on the chassis for every case (as cosim/run.py "
                              "--mount): the table then gives its and the centroid's "
                              "vibration environment")
+    parser.add_argument("--rover", choices=master.ROVERS, default="planar",
+                        help="the rover (as cosim/run.py --rover; default planar): spatial "
+                             "adds its roll, pitch and tip-over margin to the table")
     args = parser.parse_args(argv)
     out = args.out
     try:
         cases = paper_cases(args.length, args.seed, args.step,
-                            mounts=[parse_mount(text) for text in args.mounts])
+                            mounts=[parse_mount(text) for text in args.mounts],
+                            rover=args.rover)
         cli.writable_folder(out)
         for case in cases:
             run_summary.check_run_folder(out / f"{case.surface}_{case.speed:g}")
@@ -215,7 +236,7 @@ def main(argv=None):
         print(f"error: {cli.describe_os_error(exc)}", file=sys.stderr)
         return 1
     (out / "table.md").write_text(table(rows) + "\n" + lines_table(rows)
-                                  + environment_table(rows))
+                                  + environment_table(rows) + attitude_table(rows))
     print(f"table in {out / 'table.md'}")
     if code:
         return code
