@@ -5,8 +5,9 @@ that both see the same machine load:
 - in process: ``master.simulate`` alone (FMU start, initialization, the coupled steps);
 - whole command: ``python cosim/run.py --surface S --quiet`` in a new process (Python
   start-up and imports, FMU start, co-simulation, CSV, JSON and the four PNGs), with and
-  without ``--direct``; also with ``--outputs summary`` (what a sweep of summaries pays)
-  and with ``--mount payload=0.2,0.3`` (the vibration environment's files and PNGs).
+  without ``--direct``; also with ``--outputs summary`` (what a sweep of summaries pays),
+  with ``--mount payload=0.2,0.3`` (the vibration environment's files and PNGs) and with
+  ``--rover spatial`` (the six-wheel rover in MuJoCo on two tracks).
 
     python benchmarks/bench_cosim.py [--repeat N] [--surface S]
 
@@ -14,7 +15,8 @@ Medians and minima of N rounds (after one warm-up round) and the machine's load 
 printed: on a shared machine the load decides the figures, and the minimum is the run that
 was disturbed least. Targets (issue 16): whole command at or
 below 2.5 s, co-simulation / direct coupling at or below 1.25; issue 27: the whole command
-with a mount point's environment at most 1.3 times its time without.
+with a mount point's environment at most 1.3 times its time without; issue 28: the
+spatial rover's whole command at most 3 times the planar one's.
 """
 import argparse
 import os
@@ -34,6 +36,7 @@ from cosim.build import ensure_all  # noqa: E402
 TARGET_COMMAND = 2.5  # s
 TARGET_RATIO = 1.25
 TARGET_ENVIRONMENT = 1.3  # issue 27
+TARGET_SPATIAL = 3.0  # issue 28
 
 
 def timed(case, backend):
@@ -62,7 +65,8 @@ def main():
     case = master.Case(surface=args.surface)
     commands = {"FMI": (), "direct (--direct)": ("--direct",),
                 "FMI, --outputs summary": ("--outputs", "summary"),
-                "FMI, --mount (issue 27)": ("--mount", "payload=0.2,0.3")}
+                "FMI, --mount (issue 27)": ("--mount", "payload=0.2,0.3"),
+                "FMI, --rover spatial (issue 28)": ("--rover", "spatial")}
     times = {"fmi": [], "direct": [], **{name: [] for name in commands}}
     loads = []
     for round_ in range(args.repeat + 1):  # round 0 warms the caches and is not counted
@@ -101,6 +105,11 @@ def main():
     print(f"  ratio with the environment (--mount payload=0.2,0.3, its PSD, SRS, files and "
           f"PNGs) / without: {environment:.3f} (median of the rounds' ratios; target <= "
           f"{TARGET_ENVIRONMENT}: {'met' if environment <= TARGET_ENVIRONMENT else 'MISSED'})")
+    spatial = statistics.median(s / f for s, f in zip(times["FMI, --rover spatial (issue 28)"],
+                                                      times["FMI"]))
+    print(f"  ratio of the spatial rover (--rover spatial) / the planar one: {spatial:.3f} "
+          f"(median of the rounds' ratios; target <= {TARGET_SPATIAL}: "
+          f"{'met' if spatial <= TARGET_SPATIAL else 'MISSED'})")
 
 
 if __name__ == "__main__":

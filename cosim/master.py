@@ -225,16 +225,23 @@ class Case:
                 params[f"wheel{i}"]["soil.set"] = self.soil_code(soil_codes)
         for j, (_, x, z) in enumerate(check_mounts(self.mounts), start=1):
             params["rover"].update({f"mount[{j}].x": x, f"mount[{j}].z": z})
-        # "wheels" first: a wheel's own setting then overrides it, in any order given
-        ordered = sorted(self.settings.items(), key=lambda item: item[0] != "wheels")
-        for instance, values in ordered:
-            targets = [f"wheel{i}" for i in WHEELS] if instance == "wheels" else [instance]
-            for target in targets:
-                if target not in params:
-                    raise ValueError(f"unknown instance {instance!r}: valid instances are "
-                                     f"{', '.join(list(INSTANCES) + ['wheels'])}")
-                params[target].update(values)
+        apply_settings(params, self.settings, {"wheels": tuple(f"wheel{i}" for i in WHEELS)})
         return params
+
+
+def apply_settings(params, settings, groups):
+    """Update ``params`` ({instance: {variable: value}}) with ``settings`` (the same
+    form), where a setting may name a group of instances (``groups``: {name: instances},
+    e.g. "wheels"): the groups' settings first, so that an instance's own setting of a
+    variable wins over its group's whatever their order (the same settings are always
+    the same physics). ValueError for an instance that is neither."""
+    ordered = sorted(settings.items(), key=lambda item: item[0] not in groups)
+    for instance, values in ordered:
+        for target in groups.get(instance, (instance,)):
+            if target not in params:
+                raise ValueError(f"unknown instance {instance!r}: valid instances are "
+                                 f"{', '.join(list(params) + list(groups))}")
+            params[target].update(values)
 
 
 def check_mounts(mounts):

@@ -95,14 +95,7 @@ def parameters(case, soil_codes):
     if case.soil is not None:
         for i in WHEELS:
             params[f"wheel{i}"]["soil.set"] = case.soil_code(soil_codes)
-    ordered = sorted(case.settings.items(), key=lambda item: item[0] not in GROUPS)
-    for instance, values in ordered:
-        targets = GROUPS.get(instance, (instance,))
-        for target in targets:
-            if target not in params:
-                raise ValueError(f"unknown instance {instance!r}: valid instances are "
-                                 f"{', '.join(list(INSTANCES) + ['wheels'])}")
-            params[target].update(values)
+    master.apply_settings(params, case.settings, GROUPS)
     return params
 
 

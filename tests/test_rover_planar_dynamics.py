@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from rover_planar.RoverPlanar import SPEED_200_M_PER_H
+from rover_planar.rover_interface import SPEED_200_M_PER_H
 from rover_planar_standin import StandInGround, drive, make_rover
 
 WHEEL_IDS = (1, 2, 3)

@@ -15,7 +15,7 @@ from cosim.fmi_host import FmuCallError, FmuInstance
 from rover_planar.linkage import Linkage
 from rover_planar.multibody import PlanarRover
 from rover_planar.rover_types import Drive, MassModel
-from rover_planar.RoverPlanar import SPEED_200_M_PER_H
+from rover_planar.rover_interface import SPEED_200_M_PER_H
 from rover_planar_standin import StandInGround, drive, make_rover
 
 #: The start make_rover gives the in-process rover: touching the stand-in ground.

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from cosim import master, spatial
+from cosim import master, spatial, systems
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -91,7 +91,9 @@ def test_the_spatial_parameters_put_the_case_on_both_tracks():
     case = master.Case(surface="landing_area", seed=4, rover="spatial",
                        settings={"terrain": {"resolution": 0.02}, "wheels": {"soil.c": 50.0},
                                  "wheel5": {"soil.c": 80.0}})
-    params = case.parameters(master.soil_codes())
+    params = systems.parameters(case, master.soil_codes())
+    with pytest.raises(ValueError, match="cosim.systems.parameters"):
+        case.parameters(master.soil_codes())  # the planar system's, not this case's
     assert params["terrain"]["track.side"] == 1 and params["terrain_right"]["track.side"] == 2
     assert params["terrain_right"]["resolution"] == 0.02 and params["terrain_right"]["seed"] == 4
     assert [params[f"wheel{i}"]["soil.c"] for i in spatial.WHEELS] == [50.0] * 4 + [80.0, 50.0]

@@ -110,6 +110,17 @@ class Linkage:
         }
 
 
+def link_bars(hub, end_a, end_b):
+    """The two bars of a link from ``hub`` to ``end_a`` and to ``end_b`` ((x, z) [m]):
+    [(length [m], (x, z) of its centre [m])] each; ValueError for a bar of no length."""
+    bars = []
+    for end in (end_a, end_b):
+        length = math.hypot(end[0] - hub[0], end[1] - hub[1])
+        _check_positive("link bar length", length, "m")
+        bars.append((length, (0.5 * (hub[0] + end[0]), 0.5 * (hub[1] + end[1]))))
+    return bars
+
+
 def two_bar_link(hub, end_a, end_b, mass):
     """Centre of mass and pitch inertia of a link made of two uniform bars.
 
@@ -134,11 +145,7 @@ def two_bar_link(hub, end_a, end_b, mass):
         Moment of inertia about the centre of mass, axis normal to the plane [kg.m2].
     """
     _check_positive("link mass", mass, "kg")
-    bars = []
-    for end in (end_a, end_b):
-        length = math.hypot(end[0] - hub[0], end[1] - hub[1])
-        _check_positive("link bar length", length, "m")
-        bars.append((length, (0.5 * (hub[0] + end[0]), 0.5 * (hub[1] + end[1]))))
+    bars = link_bars(hub, end_a, end_b)
     total = bars[0][0] + bars[1][0]
     com_x = sum(length * mid[0] for length, mid in bars) / total
     com_z = sum(length * mid[1] for length, mid in bars) / total

@@ -1,10 +1,12 @@
 """The rovers' shared FMU interface: the wheel-load inputs of one wheel (the contract of
 docs/architecture.md), the wheel-state outputs, the geometry, mass and control
-parameters with their defaults and ranges, and the mapping of a parameter table to the
-fields of the model's dataclasses. One file (fmus/common/rover_interface.py), in
-rover_planar and rover_spatial through symlinks, so that the two rovers' FMUs read the
-same contract; each readme documents the values.
+parameters with their defaults and ranges, the mapping of a parameter table to the
+fields of the model's dataclasses, and the FMU class both rovers' FMUs derive from
+(RoverSlave: the step's checks, the blow-up, the state, the compiled step). One file
+(fmus/common/rover_interface.py), in rover_planar and rover_spatial through symlinks, so
+that the two rovers' FMUs read the same contract; each readme documents the values.
 """
+from .fmi_support import DiscardStep, LunarSlave, NativeStep
 
 
 #: The wheel-load inputs of one wheel, in the order of PlanarRover.advance's loads:
@@ -105,3 +107,83 @@ def table_fields(slave, table):
     `wheel_b` (linkage.Linkage, multibody.MassModel)."""
     return {name.replace("wheels.", "wheel_").replace(".", "_"): slave[name]
             for name, *_ in table}
+
+
+class RoverSlave(LunarSlave):
+    """What the rover FMUs share: ``self.rover`` (the multibody model: advance,
+    get_state, set_state, compiled_step, pull_compiled, push_compiled) stepped with the
+    wheel loads, a blow-up that ends the instance, its state and its compiled step.
+    Subclasses set ``self.rover``, ``self._load_getters`` (per wheel, the load values of
+    ``self._values``) and :attr:`blow_up_error` (the model's blow-up exception)."""
+
+    blow_up_error = ArithmeticError
+
+    def register_wheels(self, wheel_ids, load_inputs, wheel_outputs):
+        """The FMU variables of the drive and the wheels: the input speed_command; per
+        wheel i of ``wheel_ids`` the load inputs ``wheel[i].<key>`` of ``load_inputs``
+        ((key, unit, description with {i}), LOAD_INPUTS' form); then the outputs, per
+        wheel its terrain query ``query[i].x``, its state ``wheel[i].<key>`` of
+        ``wheel_outputs`` (WHEEL_OUTPUTS' form) and its motor's ``motor[i].torque``."""
+        self.input("speed_command", SPEED_200_M_PER_H, unit="m/s", min=-1.0, max=1.0,
+                   description="commanded forward speed (default 200 m/h)")
+        for i in wheel_ids:
+            for key, unit, text in load_inputs:
+                self.input(f"wheel[{i}].{key}", LOAD_STARTS.get(key, 0.0), unit=unit,
+                           description=text.format(i=i))
+        for i in wheel_ids:
+            self.output(f"query[{i}].x", unit="m",
+                        description=f"terrain query abscissa of wheel {i}: its centre x")
+        for i in wheel_ids:
+            for key, unit, text in wheel_outputs:
+                self.output(f"wheel[{i}].{key}", unit=unit, description=f"{text} (wheel {i})")
+        for i in wheel_ids:
+            self.output(f"motor[{i}].torque", unit="N.m",
+                        description=f"drive torque on wheel {i}, mean over the last step")
+
+    def advance_rover(self, t, h):
+        """The rover's step from ``t`` over ``h`` [s] with the loads of the inputs; its
+        step summary. ValueError for a step longer than MAX_COMMUNICATION_STEP or after
+        a blow-up; a blow-up is DiscardStep (fmi2Discard) and every later step an
+        error."""
+        if h > MAX_COMMUNICATION_STEP:
+            raise ValueError(f"communication step size {h:g} s is out of range: at most "
+                             f"{MAX_COMMUNICATION_STEP:g} s (the soil loads are expanded "
+                             "about the start of a step; coupled runs use 5 to 20 ms, "
+                             "docs/architecture.md)")
+        if self._blow_up is not None:
+            raise ValueError(f"the model state is invalid since the blow-up at "
+                             f"{self._blow_up}; the instance cannot be stepped again")
+        values = self._values
+        loads = [get(values) for get in self._load_getters]
+        try:
+            return self.rover.advance(h, loads, values["speed_command"])
+        except self.blow_up_error as exc:
+            self._blow_up = f"t = {t + h:.6g} s ({exc})"
+            raise DiscardStep(f"blow-up in the step of {h:.6g} s from t = {t:.10g} s: {exc}; "
+                              "outputs keep the values of the last valid step") from None
+
+    def rover_native_step(self, inputs, outputs):
+        """The rover's compiled step (its compiled_step) as the FMU's: ``inputs`` (the
+        variables the C step reads, in order) to ``outputs`` (those it writes); the
+        state's parts the C step holds go back and forth with pull_compiled and
+        push_compiled. None where it does not compile."""
+        compiled = self.rover.compiled_step(MAX_COMMUNICATION_STEP)
+        if compiled is None:
+            return None
+        function, context = compiled
+        written = [(len(inputs) + k, name) for k, name in enumerate(outputs)]
+        rover = self.rover
+        return NativeStep(function, context, inputs, len(outputs), written,
+                          pull=lambda: rover.pull_compiled(context),
+                          push=lambda: rover.push_compiled(context))
+
+    def native_ready(self):
+        """Not after a blow-up: every step is then an error, from Python."""
+        return self._blow_up is None
+
+    def get_state(self):
+        return {"rover": self.rover.get_state(), "blow_up": self._blow_up}
+
+    def set_state(self, state):
+        self.rover.set_state(state["rover"])
+        self._blow_up = state["blow_up"]

@@ -112,4 +112,13 @@ static double rim_speed(double kp, double ki, double slip_max, double* integral_
     return u;
 }
 
+/* The centroid's acceleration over an internal step, from its vertical velocity before
+ * (*vc, then updated) and after (vc_new), into the signed peak of largest magnitude
+ * (the Python loops' "if not abs(accel) <= abs(peak): peak = accel"); returns the peak. */
+static double internal_peak(double* vc, double vc_new, double peak, double dt) {
+    double accel = (vc_new - *vc) / dt;
+    *vc = vc_new;
+    return !(fabs(accel) <= fabs(peak)) ? accel : peak;
+}
+
 #endif

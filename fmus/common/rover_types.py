@@ -1,10 +1,10 @@
 """The rovers' settings as dataclasses: the masses and inertias of one side, the
-motor controllers, the outer speed loop. One file (fmus/common/rover_types.py), in
+motor controllers, the outer speed loop; and what a communication step reports. One file (fmus/common/rover_types.py), in
 rover_planar and rover_spatial through symlinks (the spatial rover is two of the planar
 rover's sides).
 """
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 
 @dataclass(frozen=True)
@@ -90,3 +90,25 @@ class SpeedControl:
     kp: float
     ki: float
     slip_max: float
+
+
+@dataclass
+class StepSummary:
+    """What happened inside the last communication step.
+
+    Attributes
+    ----------
+    az_mean : float
+        Chassis centroid vertical acceleration, velocity change over the step / h [m/s2].
+    az_peak : float
+        Internal-step chassis vertical acceleration of largest magnitude, signed [m/s2].
+    torque_mean : list of float
+        Mean drive torque of each wheel over the step [N.m], positive forward rolling.
+    mounts : list of float
+        ax, az of each mount point in turn, step means [m/s2] (rover_planar's
+        mounts.mount_accelerations; none for the spatial rover).
+    """
+    az_mean: float
+    az_peak: float
+    torque_mean: list
+    mounts: list = field(default_factory=list)

@@ -8,22 +8,20 @@ from operator import itemgetter
 
 from pythonfmu import Fmi2Slave  # noqa: F401  (pythonfmu looks for it)
 
-from rover_planar.fmi_support import DiscardStep, LunarSlave, NativeStep
 from rover_planar.linkage import Linkage
 from rover_planar.mounts import MOUNTS
 from rover_planar.multibody import TINY_STEP, BlowUp, PlanarRover
-from rover_planar.rover_interface import (CONTROL, GEOMETRY, LOAD_INPUTS,
-                                          LOAD_STARTS, MASSES, MAX_COMMUNICATION_STEP,
-                                          SPEED_200_M_PER_H, WHEEL_OUTPUTS,
-                                          table_fields)
+from rover_planar.rover_interface import (CONTROL, GEOMETRY, LOAD_INPUTS, MASSES,
+                                          WHEEL_OUTPUTS, RoverSlave, table_fields)
 from rover_planar.rover_types import Drive, MassModel, SpeedControl
 
 WHEEL_IDS = (1, 2, 3)
 
 
-class RoverPlanar(LunarSlave):
+class RoverPlanar(RoverSlave):
     description = ("Planar rocker-bogie half-rover (pymunk): wheel loads in, wheel states "
                    "and chassis centroid acceleration out")
+    blow_up_error = BlowUp
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -36,21 +34,7 @@ class RoverPlanar(LunarSlave):
                        description="0: each wheel's spin follows speed_command / wheel "
                                    "radius; 1: the chassis forward speed follows "
                                    "speed_command (cascade PI)")
-        self.input("speed_command", SPEED_200_M_PER_H, unit="m/s", min=-1.0, max=1.0,
-                   description="commanded forward speed (default 200 m/h)")
-        for i in WHEEL_IDS:
-            for key, unit, text in LOAD_INPUTS:
-                self.input(f"wheel[{i}].{key}", LOAD_STARTS.get(key, 0.0), unit=unit,
-                           description=text.format(i=i))
-        for i in WHEEL_IDS:
-            self.output(f"query[{i}].x", unit="m",
-                        description=f"terrain query abscissa of wheel {i}: its centre x")
-        for i in WHEEL_IDS:
-            for key, unit, text in WHEEL_OUTPUTS:
-                self.output(f"wheel[{i}].{key}", unit=unit, description=f"{text} (wheel {i})")
-        for i in WHEEL_IDS:
-            self.output(f"motor[{i}].torque", unit="N.m",
-                        description=f"drive torque on wheel {i}, mean over the last step")
+        self.register_wheels(WHEEL_IDS, LOAD_INPUTS, WHEEL_OUTPUTS)
         self.output("chassis.x", unit="m", description="chassis centroid x")
         self.output("chassis.z", unit="m", description="chassis centroid z")
         self.output("chassis.vx", unit="m/s", description="chassis centroid forward speed")
@@ -114,51 +98,16 @@ class RoverPlanar(LunarSlave):
         self._publish(0.0, 0.0, (0.0, 0.0, 0.0), [0.0] * (2 * MOUNTS))
 
     def native_step(self):
-        """The compiled step (PlanarRover.compiled_step): the outputs of _publish, in its
-        order; the rover's state goes back and forth with PlanarRover.pull_compiled and
-        push_compiled."""
-        compiled = self.rover.compiled_step(MAX_COMMUNICATION_STEP)
-        if compiled is None:
-            return None
-        function, context = compiled
+        """The compiled step (PlanarRover.compiled_step): the outputs of _publish, in
+        its order (RoverSlave.rover_native_step)."""
         inputs = ("speed_command",) + tuple(f"wheel[{i}].{key}" for i in WHEEL_IDS
                                             for key, *_ in LOAD_INPUTS)
-        written = [(len(inputs) + k, name) for k, name in enumerate(self._published)]
-        rover = self.rover
-        return NativeStep(function, context, inputs, len(self._published), written,
-                          pull=lambda: rover.pull_compiled(context),
-                          push=lambda: rover.push_compiled(context))
-
-    def native_ready(self):
-        """Not after a blow-up: every step is then an error, from Python."""
-        return self._blow_up is None
-
-    def get_state(self):
-        return {"rover": self.rover.get_state(), "blow_up": self._blow_up}
-
-    def set_state(self, state):
-        self.rover.set_state(state["rover"])
-        self._blow_up = state["blow_up"]
+        return self.rover_native_step(inputs, self._published)
 
     def step(self, t, h):
         if h < TINY_STEP:
             return  # nothing moves in it; the outputs stay those of the last step
-        if h > MAX_COMMUNICATION_STEP:
-            raise ValueError(f"communication step size {h:g} s is out of range: at most "
-                             f"{MAX_COMMUNICATION_STEP:g} s (the soil loads are expanded "
-                             "about the start of a step; coupled runs use 5 to 20 ms, "
-                             "docs/architecture.md)")
-        if self._blow_up is not None:
-            raise ValueError(f"the model state is invalid since the blow-up at {self._blow_up}; "
-                             "the instance cannot be stepped again")
-        values = self._values
-        loads = [get(values) for get in self._load_getters]
-        try:
-            summary = self.rover.advance(h, loads, values["speed_command"])
-        except BlowUp as exc:
-            self._blow_up = f"t = {t + h:.6g} s ({exc})"
-            raise DiscardStep(f"blow-up in the step of {h:.6g} s from t = {t:.10g} s: {exc}; "
-                              "outputs keep the values of the last valid step") from None
+        summary = self.advance_rover(t, h)
         self._publish(summary.az_mean, summary.az_peak, summary.torque_mean, summary.mounts)
 
     def _publish(self, az, az_peak, torques, mounts):

@@ -50,7 +50,6 @@ JOINT_GAP_LIMIT, or a non-finite state raise :class:`BlowUp`.
 """
 import ctypes
 import math
-from dataclasses import dataclass
 
 import pymunk
 from pymunk._chipmunk_cffi import ffi, lib
@@ -60,6 +59,7 @@ from rover_planar.fmi_support import load_compiled
 from rover_planar.drive import VehicleSpeedPI, WheelSpeedPI
 from rover_planar.linkage import box_pitch_inertia, two_bar_link
 from rover_planar.mounts import MOUNTS, mount_accelerations
+from rover_planar.rover_types import StepSummary
 from rover_planar.wheel_load import (LOAD_SIZE, MIN_INTERNAL_STEP,
                                      linearized_wheel_load, stable_internal_step,
                                      substep_count)
@@ -116,27 +116,6 @@ def _set_doubles(handle, offset, values):
 _WHEEL_OFFSETS = tuple(6 * k for k in (3, 4, 5))
 class BlowUp(RuntimeError):
     """The state left the physical bounds (see the module docstring)."""
-
-
-@dataclass
-class StepSummary:
-    """What happened inside the last communication step.
-
-    Attributes
-    ----------
-    az_mean : float
-        Chassis centroid vertical acceleration, velocity change over the step / h [m/s2].
-    az_peak : float
-        Internal-step chassis vertical acceleration of largest magnitude, signed [m/s2].
-    torque_mean : list of float
-        Mean drive torque of each wheel over the step [N.m], positive forward rolling.
-    mounts : list of float
-        ax, az of each mount point in turn, step means [m/s2] (mounts.mount_accelerations).
-    """
-    az_mean: float
-    az_peak: float
-    torque_mean: list
-    mounts: list
 
 
 class PlanarRover:

@@ -116,10 +116,7 @@ void rover_substeps(const Core* c, const double* loads, double* integral, double
         c->set_torque(carrier[1], tau[1] + tau[2]);
         for (int i = 0; i < 3; ++i) sum[i] += tau[i];
         c->space_step(c->space, dt);
-        double vc_new = c->get_velocity(chassis).y;
-        double accel = (vc_new - vc) / dt;
-        if (!(fabs(accel) <= fabs(peak))) peak = accel;
-        vc = vc_new;
+        peak = internal_peak(&vc, c->get_velocity(chassis).y, peak, dt);
     }
     out[0] = vc_start;
     out[1] = vc;

@@ -10,11 +10,9 @@ from operator import itemgetter
 
 from pythonfmu import Fmi2Slave  # noqa: F401  (pythonfmu looks for it)
 
-from rover_spatial.fmi_support import DiscardStep, LunarSlave, NativeStep
 from rover_spatial.linkage import Linkage
-from rover_spatial.rover_interface import (CONTROL, GEOMETRY, LOAD_INPUTS, LOAD_STARTS,
-                                           MASSES, MAX_COMMUNICATION_STEP,
-                                           SPEED_200_M_PER_H, WHEEL_OUTPUTS, table_fields)
+from rover_spatial.rover_interface import (CONTROL, GEOMETRY, LOAD_INPUTS, MASSES,
+                                           WHEEL_OUTPUTS, RoverSlave, table_fields)
 from rover_spatial.rover_types import Drive, MassModel, SpeedControl
 from rover_spatial.spatial_model import DEFAULT_CHASSIS_WIDTH, DEFAULT_TRACK, WHEEL_NAMES
 from rover_spatial.spatial_multibody import (DEFAULT_HEADING_GAIN, SpatialBlowUp,
@@ -73,10 +71,11 @@ OUTPUTS = tuple(f"{prefix}[{i}].{key}" for i in WHEEL_IDS for prefix, key in (
 ) + tuple(name for name, *_ in CHASSIS_OUTPUTS)
 
 
-class RoverSpatial(LunarSlave):
+class RoverSpatial(RoverSlave):
     description = ("Spatial six-wheel rocker-bogie rover (MuJoCo): wheel loads in, wheel "
                    "states, chassis attitude and centroid acceleration out")
     can_handle_state = True
+    blow_up_error = SpatialBlowUp
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -86,21 +85,7 @@ class RoverSpatial(LunarSlave):
                        description="0: each wheel's spin follows speed_command / wheel "
                                    "radius (and the heading loop); 1: the chassis forward "
                                    "speed follows speed_command (cascade PI)")
-        self.input("speed_command", SPEED_200_M_PER_H, unit="m/s", min=-1.0, max=1.0,
-                   description="commanded forward speed (default 200 m/h)")
-        for i in WHEEL_IDS:
-            for key, unit, text in LOAD_INPUTS + LATERAL_INPUTS:
-                self.input(f"wheel[{i}].{key}", LOAD_STARTS.get(key, 0.0), unit=unit,
-                           description=text.format(i=i))
-        for i in WHEEL_IDS:
-            self.output(f"query[{i}].x", unit="m",
-                        description=f"terrain query abscissa of wheel {i}: its centre x")
-        for i in WHEEL_IDS:
-            for key, unit, text in SPATIAL_WHEEL_OUTPUTS:
-                self.output(f"wheel[{i}].{key}", unit=unit, description=f"{text} (wheel {i})")
-        for i in WHEEL_IDS:
-            self.output(f"motor[{i}].torque", unit="N.m",
-                        description=f"drive torque on wheel {i}, mean over the last step")
+        self.register_wheels(WHEEL_IDS, LOAD_INPUTS + LATERAL_INPUTS, SPATIAL_WHEEL_OUTPUTS)
         for name, unit, text in CHASSIS_OUTPUTS:
             self.output(name, unit=unit, description=text)
         self._load_getters = [itemgetter(*(f"wheel[{i}].{key}"
@@ -125,50 +110,16 @@ class RoverSpatial(LunarSlave):
         self.build()
         self._publish(0.0, 0.0, [0.0] * len(WHEEL_IDS))
 
-    def get_state(self):
-        return {"rover": self.rover.get_state(), "blow_up": self._blow_up}
-
-    def set_state(self, state):
-        self.rover.set_state(state["rover"])
-        self._blow_up = state["blow_up"]
-
     def step(self, t, h):
-        if h > MAX_COMMUNICATION_STEP:
-            raise ValueError(f"communication step size {h:g} s is out of range: at most "
-                             f"{MAX_COMMUNICATION_STEP:g} s (the soil loads are expanded "
-                             "about the start of a step, docs/architecture.md)")
-        if self._blow_up is not None:
-            raise ValueError(f"the model state is invalid since the blow-up at {self._blow_up}; "
-                             "the instance cannot be stepped again")
-        values = self._values
-        loads = [get(values) for get in self._load_getters]
-        try:
-            step = self.rover.advance(h, loads, values["speed_command"])
-        except SpatialBlowUp as exc:
-            self._blow_up = f"t = {t + h:.6g} s ({exc})"
-            raise DiscardStep(f"blow-up in the step of {h:.6g} s from t = {t:.10g} s: {exc}; "
-                              "outputs keep the values of the last valid step") from None
+        step = self.advance_rover(t, h)
         self._publish(step.az_mean, step.az_peak, step.torque_mean)
 
     def native_step(self):
         """The compiled step (SpatialRover.compiled_step): the outputs of _publish, in
-        OUTPUTS' order; the loops' integrals go back and forth with
-        SpatialRover.pull_compiled and push_compiled."""
-        compiled = self.rover.compiled_step(MAX_COMMUNICATION_STEP)
-        if compiled is None:
-            return None
-        function, context = compiled
+        OUTPUTS' order (RoverSlave.rover_native_step)."""
         inputs = ("speed_command",) + tuple(f"wheel[{i}].{key}" for i in WHEEL_IDS
                                             for key, *_ in LOAD_INPUTS + LATERAL_INPUTS)
-        written = [(len(inputs) + k, name) for k, name in enumerate(OUTPUTS)]
-        rover = self.rover
-        return NativeStep(function, context, inputs, len(OUTPUTS), written,
-                          pull=lambda: rover.pull_compiled(context),
-                          push=lambda: rover.push_compiled(context))
-
-    def native_ready(self):
-        """Not after a blow-up: every step is then an error, from Python."""
-        return self._blow_up is None
+        return self.rover_native_step(inputs, OUTPUTS)
 
     def _publish(self, az, az_peak, torques):
         rover = self.rover

@@ -41,7 +41,7 @@ a 120 kg rover on 300 mm wheels); DEFAULT_TRACK = 1.0 m.
 import math
 import xml.etree.ElementTree as ET
 
-from rover_spatial.linkage import two_bar_link
+from rover_spatial.linkage import link_bars, two_bar_link
 
 #: Wheels, in the order of the interface: left side front, middle, rear, then right.
 WHEEL_NAMES = ("front_left", "middle_left", "rear_left",
@@ -83,16 +83,13 @@ def planar_link_inertia(hub, end_a, end_b, mass):
         fullinertia order.
     """
     com, _ = two_bar_link(hub, end_a, end_b, mass)
-    bars = []
-    for end in (end_a, end_b):
-        bars.append((math.hypot(end[0] - hub[0], end[1] - hub[1]), hub, end))
+    bars = link_bars(hub, end_a, end_b)
     total = bars[0][0] + bars[1][0]
     ixx = izz = ixz = 0.0
-    for length, start, end in bars:
+    for (length, mid), end in zip(bars, (end_a, end_b)):
         m = mass * length / total
-        ux, uz = (end[0] - start[0]) / length, (end[1] - start[1]) / length
-        dx = 0.5 * (start[0] + end[0]) - com[0]
-        dz = 0.5 * (start[1] + end[1]) - com[1]
+        ux, uz = (end[0] - hub[0]) / length, (end[1] - hub[1]) / length
+        dx, dz = mid[0] - com[0], mid[1] - com[1]
         ixx += m * (length * length * uz * uz / 12.0 + dz * dz)
         izz += m * (length * length * ux * ux / 12.0 + dx * dx)
         ixz -= m * (length * length * ux * uz / 12.0 + dx * dz)

@@ -38,7 +38,6 @@ raise :class:`SpatialBlowUp`.
 """
 import ctypes
 import math
-from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -46,6 +45,7 @@ import numpy as np
 from rover_spatial import spatial_native
 from rover_spatial.drive import VehicleSpeedPI, WheelSpeedPI
 from rover_spatial.fmi_support import load_compiled
+from rover_spatial.rover_types import StepSummary
 from rover_spatial.spatial_model import (DEFAULT_CHASSIS_WIDTH, DEFAULT_TRACK, SIDES,
                                          WHEEL_NAMES, model_xml)
 from rover_spatial.wheel_load import (LOAD_SIZE, MIN_INTERNAL_STEP, linearized_wheel_load,
@@ -70,24 +70,6 @@ CARRIERS = tuple(("rocker_" if name.startswith("front") else "bogie_") + name.sp
 
 class SpatialBlowUp(RuntimeError):
     """The state left the physical bounds (module docstring)."""
-
-
-@dataclass
-class SpatialStep:
-    """What happened inside the last communication step.
-
-    Attributes
-    ----------
-    az_mean : float
-        Chassis centroid vertical acceleration, velocity change over the step / h [m/s2].
-    az_peak : float
-        Internal-step chassis vertical acceleration of largest magnitude, signed [m/s2].
-    torque_mean : list of float
-        Mean drive torque of each wheel over the step [N.m], positive forward rolling.
-    """
-    az_mean: float
-    az_peak: float
-    torque_mean: list
 
 
 def lateral_wheel_load(lateral, dz, dvx, dvz, dvy):
@@ -378,7 +360,7 @@ class SpatialRover:
 
         Returns
         -------
-        SpatialStep
+        rover_types.StepSummary (no mounts)
 
         Raises
         ------
@@ -411,7 +393,7 @@ class SpatialRover:
         # to the state the step ended in, which wheel_state and chassis_state report
         self._kinematics()
         self._check_bounds()
-        return SpatialStep(az_mean=(vc - vc_start) / h, az_peak=peak,
+        return StepSummary(az_mean=(vc - vc_start) / h, az_peak=peak,
                            torque_mean=[s / n for s in sums])
 
     def _python_substeps(self, loads, omega_refs, dt, n):

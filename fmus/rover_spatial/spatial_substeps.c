@@ -66,6 +66,20 @@ typedef struct {
     double integral[WHEELS];
 } StepContext;
 
+/* spatial_multibody.wheel_frame of wheel body w: its axle a (the body's y axis in world
+ * axes), forward f = a x z / |a x z| and lateral l = z x f (their x and y; both
+ * horizontal) */
+static void wheel_frame(const NativeCore* c, long w, double* a, double* f, double* l) {
+    a[0] = c->xmat[9 * w + 1];
+    a[1] = c->xmat[9 * w + 4];
+    a[2] = c->xmat[9 * w + 7];
+    double norm = sqrt(a[0] * a[0] + a[1] * a[1]);
+    f[0] = a[1] / norm;
+    f[1] = -a[0] / norm;
+    l[0] = -f[1];
+    l[1] = f[0];
+}
+
 /*
  * n internal steps of dt: loads (WHEELS x LOAD_VALUES: the contract's 15, z0, vx0, vz0,
  * omega0, the two-slope law, then Fy, dFy/dz, dFy/dvx, dFy/dvz, dFy/dvy, vy0),
@@ -87,14 +101,11 @@ void spatial_substeps(const NativeCore* c, const double* loads, const double* om
             const double* lateral = load + PLANAR_VALUES;
             long w = c->wheel[k];
             c->object_velocity(c->model, c->data, c->body_type, (int)w, velocity, 0);
-            double ax = c->xmat[9 * w + 1], ay = c->xmat[9 * w + 4], az = c->xmat[9 * w + 7];
-            /* wheel_frame */
-            double norm = sqrt(ax * ax + ay * ay);
-            double fx_ = ay / norm, fy_ = -ax / norm;
-            double lx_ = -fy_, ly_ = fx_;
-            double spin = velocity[0] * ax + velocity[1] * ay + velocity[2] * az;
-            double vx = velocity[3] * fx_ + velocity[4] * fy_;
-            double vy = velocity[3] * lx_ + velocity[4] * ly_;
+            double a[3], f[2], l[2];
+            wheel_frame(c, w, a, f, l);
+            double spin = velocity[0] * a[0] + velocity[1] * a[1] + velocity[2] * a[2];
+            double vx = velocity[3] * f[0] + velocity[4] * f[1];
+            double vy = velocity[3] * l[0] + velocity[4] * l[1];
             double vz = velocity[5];
             double dz = c->xpos[3 * w + 2] - origin[0];
             double fx, fz, my;
@@ -108,20 +119,17 @@ void spatial_substeps(const NativeCore* c, const double* loads, const double* om
             double tau = motor(&c->gains, &integral[k], omega_ref[k], c->qvel[c->dof[k]], &my,
                                slope, dt);
             double* xfrc = c->xfrc + 6 * w;
-            xfrc[0] = fx * fx_ + fy * lx_;
-            xfrc[1] = fx * fy_ + fy * ly_;
+            xfrc[0] = fx * f[0] + fy * l[0];
+            xfrc[1] = fx * f[1] + fy * l[1];
             xfrc[2] = fz;
-            xfrc[3] = my * ax;
-            xfrc[4] = my * ay;
-            xfrc[5] = my * az;
+            xfrc[3] = my * a[0];
+            xfrc[4] = my * a[1];
+            xfrc[5] = my * a[2];
             c->qfrc[c->dof[k]] = tau;
             sums[k] += tau;
         }
         c->step2(c->model, c->data);
-        double vc_new = c->qvel[2];
-        double accel = (vc_new - vc) / dt;
-        if (!(fabs(accel) <= fabs(peak))) peak = accel;
-        vc = vc_new;
+        peak = internal_peak(&vc, c->qvel[2], peak, dt);
     }
     out[0] = vc_start;
     out[1] = vc;
@@ -220,19 +228,17 @@ int spatial_step(StepContext* r, const double* in, double* out, double h) {
     for (int k = 0; k < WHEELS; ++k) {
         long w = c->wheel[k];
         c->object_velocity(c->model, c->data, c->body_type, (int)w, velocity, 0);
-        double ax = c->xmat[9 * w + 1], ay = c->xmat[9 * w + 4], az = c->xmat[9 * w + 7];
-        double norm = sqrt(ax * ax + ay * ay);
-        double fx_ = ay / norm, fy_ = -ax / norm;
-        double lx_ = -fy_, ly_ = fx_;
+        double a[3], f[2], l[2];
+        wheel_frame(c, w, a, f, l);
         const double* carrier = c->xmat + 9 * r->carrier[k];
         double* o = out + 9 * k;
         o[0] = o[1] = c->xpos[3 * w];
         o[2] = c->xpos[3 * w + 2];
-        o[3] = velocity[3] * fx_ + velocity[4] * fy_;
+        o[3] = velocity[3] * f[0] + velocity[4] * f[1];
         o[4] = velocity[5];
-        o[5] = velocity[0] * ax + velocity[1] * ay + velocity[2] * az;
+        o[5] = velocity[0] * a[0] + velocity[1] * a[1] + velocity[2] * a[2];
         o[6] = r->qpos[r->wheel_qpos[k]] + atan2(carrier[2], carrier[8]);
-        o[7] = velocity[3] * lx_ + velocity[4] * ly_;
+        o[7] = velocity[3] * l[0] + velocity[4] * l[1];
         o[8] = sub[3 + k] / (double)n;
         bottom[k][0] = c->xpos[3 * w];
         bottom[k][1] = c->xpos[3 * w + 1];
