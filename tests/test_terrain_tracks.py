@@ -39,6 +39,12 @@ def test_the_isotropic_coherence_has_its_closed_forms():
     assert np.all(synthesis.isotropic_coherence(power_law(2.0), n, 0.0) == 1.0)
     assert np.all(synthesis.isotropic_coherence(lambda f: np.full_like(f, 1e-3), n, 0.8) == 0.0)
     assert synthesis.log_slope(power_law(3.3), n) == pytest.approx(3.3, rel=1e-6)
+    # the written-out a^nu K_nu(a) (the terrain FMU needs no scipy) against scipy's
+    from scipy.special import kv
+    a = np.array([1e-3, 0.05, 0.7, 3.0, 20.0, 49.0])
+    for nu in (0.15, 1.65, 4.0):
+        assert synthesis.scaled_bessel_k(np.full_like(a, nu), a) == pytest.approx(
+            a ** nu * kv(nu, a), rel=1e-12)
 
 
 def test_beside_itself_the_right_track_is_the_left_one():

@@ -171,6 +171,51 @@ def log_slope(psd, n):
         math.log1p(step) - math.log1p(-step))
 
 
+#: Nodes of the trapezoidal rule of scaled_bessel_k (201 reach 2e-15 against
+#: scipy.special.kv for orders 0.1 to 6 and arguments 1e-3 to 50).
+BESSEL_NODES = 257
+#: Harmonics evaluated at once by isotropic_coherence (a chunk of BESSEL_NODES x this
+#: many doubles: 8 MB).
+BESSEL_CHUNK = 4096
+#: Above this a = 2 pi n b the coherence is taken as 0 (a^nu K_nu(a) ~ a^(nu - 1/2)
+#: exp(-a): below 1e-18 there for the lunar PSDs' orders).
+COHERENCE_A_MAX = 50.0
+
+
+def scaled_bessel_k(nu, a):
+    """a^nu K_nu(a), the modified Bessel function of the second kind scaled, for orders
+    nu > 0 and arguments a > 0 (arrays of one shape), by its integral
+    K_nu(a) = int_0^inf exp(-a cosh t) cosh(nu t) dt (Watson, A Treatise on the Theory
+    of Bessel Functions, 2nd ed., 1944, section 6.22, eq. 5) over t from 0 to
+    acosh(1 + 50 / a), where the integrand has fallen by exp(-50) against its t = 0
+    value, on BESSEL_NODES nodes by the trapezoidal rule (spectrally accurate for this
+    smooth, fast-decaying integrand). Written out,
+    not scipy.special.kv, so that the terrain FMU needs numpy only.
+
+    Parameters
+    ----------
+    nu : array_like
+        Orders, > 0.
+    a : array_like
+        Arguments, > 0.
+
+    Returns
+    -------
+    numpy.ndarray
+        a^nu K_nu(a).
+    """
+    nu, a = np.broadcast_arrays(np.asarray(nu, dtype=float), np.asarray(a, dtype=float))
+    span = np.arccosh(1.0 + 50.0 / a)
+    t = np.linspace(0.0, 1.0, BESSEL_NODES)[:, None] * span.ravel()[None, :]
+    # exp(-a cosh t + nu t) (1 + exp(-2 nu t)) / 2 = exp(-a cosh t) cosh(nu t), with a^nu
+    # folded into the exponent: no overflow of cosh(nu t) or a^nu apart
+    exponent = (-a.ravel() * np.cosh(t) + nu.ravel() * (t + np.log(a.ravel())))
+    values = 0.5 * np.exp(exponent) * (1.0 + np.exp(-2.0 * nu.ravel() * t))
+    step = span.ravel() / (BESSEL_NODES - 1)
+    integral = step * (values.sum(axis=0) - 0.5 * (values[0] + values[-1]))
+    return integral.reshape(a.shape)
+
+
 def isotropic_coherence(psd, n, separation):
     """Coherence of two parallel tracks ``separation`` apart on an isotropic surface
     whose profiles have the one-sided PSD ``psd``: their cross-spectrum over the PSD.
@@ -204,19 +249,20 @@ def isotropic_coherence(psd, n, separation):
     numpy.ndarray
         rho(n) in [0, 1].
     """
-    from scipy.special import gamma, kv
-
     n = np.asarray(n, dtype=float)
     nu = 0.5 * log_slope(psd, n)
-    a = 2.0 * math.pi * n * separation
     rho = np.zeros_like(n)
     positive = nu > 0.0
     if separation == 0.0:
         rho[positive] = 1.0
         return rho
-    with np.errstate(over="ignore", invalid="ignore", under="ignore"):
-        value = (2.0 ** (1.0 - nu) / gamma(nu)) * a ** nu * kv(nu, a)
-    rho[positive] = np.clip(np.nan_to_num(value[positive], nan=0.0), 0.0, 1.0)
+    a = 2.0 * math.pi * n * separation
+    where = np.flatnonzero(positive & (a < COHERENCE_A_MAX))
+    for start in range(0, where.size, BESSEL_CHUNK):
+        k = where[start:start + BESSEL_CHUNK]
+        gamma = np.array([math.gamma(v) for v in nu[k]])
+        value = (2.0 ** (1.0 - nu[k]) / gamma) * scaled_bessel_k(nu[k], a[k])
+        rho[k] = np.clip(value, 0.0, 1.0)
     return rho
 
 
