@@ -51,7 +51,8 @@ ROVER_LOADS = master.ROVER_LOADS + LATERAL_IN
 ROVER_INPUTS = tuple(f"wheel[{i}].{s}" for i in WHEELS for s in ROVER_LOADS)
 ROVER_RECORD = (("chassis.x", "chassis.y", "chassis.z", "chassis.vx", "chassis.vy",
                  "chassis.roll", "chassis.pitch", "chassis.yaw", "chassis.az",
-                 "chassis.az_peak", "rocker.left", "rocker.right", "tipover.margin")
+                 "chassis.az_peak", "chassis.ax", "chassis.ay", "rocker.left",
+                 "rocker.right", "tipover.margin")
                 + tuple(f"motor[{i}].torque" for i in WHEELS))
 ROVER_QUERY = tuple(f"query[{i}].x" for i in WHEELS)
 ROVER_WHEEL = tuple(f"wheel[{i}].{s}" for i in WHEELS for s in WHEEL_STATE)

@@ -98,3 +98,17 @@ def test_the_spatial_parameters_put_the_case_on_both_tracks():
     assert params["terrain_right"]["resolution"] == 0.02 and params["terrain_right"]["seed"] == 4
     assert [params[f"wheel{i}"]["soil.c"] for i in spatial.WHEELS] == [50.0] * 4 + [80.0, 50.0]
     assert set(params) == set(spatial.INSTANCES)
+
+
+def test_a_cross_slope_rolls_the_rover_and_takes_its_angle_off_the_tipover_margin(tmp_path):
+    """Flat ground sloping 15 deg across (TerrainProfile's track.cross_slope): the rover
+    rolls by the slope (within 1.5 deg: the downhill wheels sink deeper) and its
+    tip-over margin, 48.3 deg on level ground, drops by about the slope (within 3 deg:
+    the contact points are taken below the wheel centres, not along the slope's normal)."""
+    proc = run("--rover", "spatial", "--surface", "flat", "--length", 2,
+               "--set", "terrain.track.cross_slope=0.2618", "--outputs", "summary",
+               "--out", tmp_path / "cross")
+    assert proc.returncode == 0, proc.stderr
+    figures = json.loads((tmp_path / "cross" / "summary.json").read_text())
+    assert figures["peak_roll_deg"] == pytest.approx(15.0, abs=1.5)
+    assert figures["min_tipover_margin_deg"] == pytest.approx(48.3 - 15.0, abs=3.0)

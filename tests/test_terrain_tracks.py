@@ -105,3 +105,17 @@ def test_the_landing_area_tracks_are_cuts_of_one_area():
 def test_a_bad_track_is_an_error_naming_it(kwargs, message):
     with pytest.raises(ValueError, match=message):
         build_profile(CODE["rough_mare"], seed=1, length=10.0, **kwargs)
+
+
+def test_a_cross_slope_raises_the_left_track_and_lowers_the_right_by_hand():
+    from terrain_profile.profile import CROSS_SLOPE_RAMP, cross_slope_heights
+    slope, width = 0.2, 1.2
+    left = heights("flat", 1, track_width=width, cross_slope=slope)
+    right = heights("flat", 2, track_width=width, cross_slope=slope)
+    rise = 0.6 * np.tan(slope)
+    assert left[-1] == pytest.approx(rise) and right[-1] == pytest.approx(-rise)
+    assert not np.any(heights("flat", 0, cross_slope=slope))  # the centre line: none
+    assert cross_slope_heights([0.0, 0.5 * CROSS_SLOPE_RAMP, 5.0], 0.5, slope) == \
+        pytest.approx([0.0, 0.25 * np.tan(slope), 0.5 * np.tan(slope)])
+    with pytest.raises(ValueError, match=r"cross slope 0.8 rad is out of range"):
+        build_profile(CODE["flat"], seed=1, length=10.0, track=1, cross_slope=0.8)

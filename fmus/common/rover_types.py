@@ -107,8 +107,12 @@ class StepSummary:
     mounts : list of float
         ax, az of each mount point in turn, step means [m/s2] (rover_planar's
         mounts.mount_accelerations; none for the spatial rover).
+    horizontal : tuple of float
+        The spatial rover's centroid accelerations along world x and y, velocity change
+        over the step / h [m/s2] (empty for the planar rover).
     """
     az_mean: float
     az_peak: float
     torque_mean: list
     mounts: list = field(default_factory=list)
+    horizontal: tuple = ()

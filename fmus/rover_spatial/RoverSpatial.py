@@ -60,6 +60,8 @@ CHASSIS_OUTPUTS = (
     ("tipover.margin", "rad", "static tip-over margin: the smaller of the two sides' "
                               "force-angle measures with gravity alone (Papadopoulos and "
                               "Rey 1996; 0: tipping over)"),
+    ("chassis.ax", "m/s2", "centroid acceleration along world x, mean over the last step"),
+    ("chassis.ay", "m/s2", "centroid acceleration along world y, mean over the last step"),
 )
 
 
@@ -108,11 +110,11 @@ class RoverSpatial(RoverSlave):
 
     def setup(self):
         self.build()
-        self._publish(0.0, 0.0, [0.0] * len(WHEEL_IDS))
+        self._publish(0.0, 0.0, [0.0] * len(WHEEL_IDS), (0.0, 0.0))
 
     def step(self, t, h):
         step = self.advance_rover(t, h)
-        self._publish(step.az_mean, step.az_peak, step.torque_mean)
+        self._publish(step.az_mean, step.az_peak, step.torque_mean, step.horizontal)
 
     def native_step(self):
         """The compiled step (SpatialRover.compiled_step): the outputs of _publish, in
@@ -121,7 +123,7 @@ class RoverSpatial(RoverSlave):
                                             for key, *_ in LOAD_INPUTS + LATERAL_INPUTS)
         return self.rover_native_step(inputs, OUTPUTS)
 
-    def _publish(self, az, az_peak, torques):
+    def _publish(self, az, az_peak, torques, horizontal):
         rover = self.rover
         published = []
         for i, torque in zip(WHEEL_IDS, torques):
@@ -129,5 +131,5 @@ class RoverSpatial(RoverSlave):
             published += [x, x, z, vx, vz, omega, angle, vy, torque]
         x, y, z, _, vy, _, roll, pitch, yaw = rover.chassis_state()
         published += [x, y, z, rover.forward_speed(), vy, roll, pitch, yaw, az, az_peak,
-                      *rover.rocker_angles(), min(rover.tipover_margins())]
+                      *rover.rocker_angles(), min(rover.tipover_margins()), *horizontal]
         self._values.update(zip(OUTPUTS, published))

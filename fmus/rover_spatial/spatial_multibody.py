@@ -383,6 +383,7 @@ class SpatialRover:
         omega_refs = [(rim + SIDE_SIGNS[k] * turn) / self.radius
                       for k in range(len(WHEEL_NAMES))]
         loads = [tuple(map(float, load)) for load in loads]
+        vx_start, vy_start = float(data.qvel[0]), float(data.qvel[1])
         if self._native is None:
             out = self._python_substeps(loads, omega_refs, dt, n)
         else:
@@ -394,6 +395,8 @@ class SpatialRover:
         self._kinematics()
         self._check_bounds()
         return StepSummary(az_mean=(vc - vc_start) / h, az_peak=peak,
+                           horizontal=((float(data.qvel[0]) - vx_start) / h,
+                                       (float(data.qvel[1]) - vy_start) / h),
                            torque_mean=[s / n for s in sums])
 
     def _python_substeps(self, loads, omega_refs, dt, n):

@@ -169,7 +169,7 @@ static double tipover_margin(const double* com, const double* front, const doubl
  * RoverSpatial.step: in = speed_command, then the WHEELS x LOAD_VALUES load inputs; out =
  * RoverSpatial's outputs in the order of its OUTPUTS (per wheel query x, x, z, vx, vz,
  * omega, angle, vy, motor torque; then chassis x, y, z, vx, vy, roll, pitch, yaw, az,
- * az_peak, rocker left and right, tip-over margin). Declines (returns 1, the state put
+ * az_peak, rocker left and right, tip-over margin, ax, ay). Declines (returns 1, the state put
  * back: the Python step reports it) a step longer than h_max and a blow-up.
  */
 int spatial_step(StepContext* r, const double* in, double* out, double h) {
@@ -194,6 +194,7 @@ int spatial_step(StepContext* r, const double* in, double* out, double h) {
                         forward, h);
     }
     double turn = r->heading_gain * yaw * 0.5 * r->track;
+    double vx_start = c->qvel[0], vy_start = c->qvel[1];
     double omega_ref[WHEELS], integral[WHEELS], sub[3 + WHEELS];
     for (int k = 0; k < WHEELS; ++k) {
         omega_ref[k] = (rim + (k < 3 ? 1.0 : -1.0) * turn) / r->radius;
@@ -258,5 +259,7 @@ int spatial_step(StepContext* r, const double* in, double* out, double h) {
     double left = tipover_margin(com, bottom[0], bottom[2], bottom[3]);
     double right = tipover_margin(com, bottom[3], bottom[5], bottom[0]);
     ch[12] = right < left ? right : left;
+    ch[13] = (c->qvel[0] - vx_start) / h;
+    ch[14] = (c->qvel[1] - vy_start) / h;
     return 0;
 }

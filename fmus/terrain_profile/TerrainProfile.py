@@ -14,9 +14,10 @@ from operator import itemgetter
 from pythonfmu import Fmi2Slave  # noqa: F401  (pythonfmu looks for this import)
 
 from terrain_profile.fmi_support import LunarSlave, NativeStep
-from terrain_profile.profile import (DEFAULT_LENGTH, DEFAULT_RESOLUTION, DEFAULT_RUN_IN,
-                                     DEFAULT_TRACK_WIDTH, MAX_LENGTH, MAX_RUN_IN, MAX_SEED,
-                                     MAX_TRACK_WIDTH, SURFACES, TRACKS, build_profile)
+from terrain_profile.profile import (CROSS_SLOPE_RAMP, DEFAULT_LENGTH, DEFAULT_RESOLUTION,
+                                     DEFAULT_RUN_IN, DEFAULT_TRACK_WIDTH, MAX_CROSS_SLOPE,
+                                     MAX_LENGTH, MAX_RUN_IN, MAX_SEED, MAX_TRACK_WIDTH,
+                                     SURFACES, TRACKS, build_profile)
 from terrain_profile.obstacles import MAX_HEIGHT, MAX_TOP_LENGTH
 from terrain_profile.rim_envelope import RimEnvelope
 
@@ -65,6 +66,12 @@ class TerrainProfile(LunarSlave):
         self.parameter("track.width", DEFAULT_TRACK_WIDTH, unit="m", min=0.0,
                        max=MAX_TRACK_WIDTH,
                        description="distance between the left and right tracks (> 0)")
+        self.parameter("track.cross_slope", 0.0, unit="rad", min=-MAX_CROSS_SLOPE,
+                       max=MAX_CROSS_SLOPE,
+                       description="cross slope of the section: the track at lateral "
+                                   "position y (+width/2 left, -width/2 right, 0 centre) "
+                                   "rises by y tan(cross_slope), coming in over the first "
+                                   f"{CROSS_SLOPE_RAMP:g} m of the section")
         self.parameter("wheel.radius", 0.15, unit="m", min=0.0, max=1.0,
                        description="radius of the rigid rim whose contact plane is reported "
                                    "(the envelope of the rim over the profile); 0: the "
@@ -91,7 +98,7 @@ class TerrainProfile(LunarSlave):
         self._profile = build_profile(
             self["surface"], self["seed"], self["length"], self["resolution"], self["run_in"],
             self["obstacle.height"], self["obstacle.length"], self["obstacle.angle"],
-            self["track.side"], self["track.width"])
+            self["track.side"], self["track.width"], self["track.cross_slope"])
         self._envelope = RimEnvelope(self._profile, self["wheel.radius"])
 
     def setup(self):

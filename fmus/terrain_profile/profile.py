@@ -69,6 +69,26 @@ DEFAULT_TRACK_WIDTH = 1.0
 MAX_TRACK_WIDTH = 10.0
 #: The surface whose obstacle lies under the left track only.
 ONE_SIDED = "obstacle_one_side"
+#: Largest cross slope [rad] (40 deg: beyond the rover's static tip-over margin, 48 deg).
+MAX_CROSS_SLOPE = 0.7
+#: Length over which the cross slope comes in at the section's start [m]: about the
+#: rover's wheelbase (our choice).
+CROSS_SLOPE_RAMP = 1.0
+
+
+def track_offset(track, track_width):
+    """Lateral position y of a track (TRACKS) [m]: 0 for the centre line, +-width/2
+    for the left and right tracks."""
+    return {"centre": 0.0, "left": 0.5 * track_width, "right": -0.5 * track_width}[TRACKS[track]]
+
+
+def cross_slope_heights(s, y, cross_slope):
+    """Heights [m] a cross slope adds to the track at lateral position ``y`` [m] at the
+    section abscissae ``s`` [m]: y tan(cross_slope), coming in linearly over the first
+    CROSS_SLOPE_RAMP of the section (0 before; the surface continues at its end height
+    after the section). The ground rises to the left for a positive cross slope [rad]."""
+    s = np.asarray(s, dtype=float)
+    return y * math.tan(cross_slope) * np.clip(s / CROSS_SLOPE_RAMP, 0.0, 1.0)
 TAPER_MAX = 0.5             # m
 TAPER_FRACTION = 0.05       # of the section length
 
@@ -220,7 +240,7 @@ def taper_intervals(length, n_intervals):
 
 
 def section_heights(surface, seed, length, n_intervals, obstacle=None, track=0,
-                    track_width=DEFAULT_TRACK_WIDTH):
+                    track_width=DEFAULT_TRACK_WIDTH, cross_slope=0.0):
     """Heights of the section at s_j = j length / N, j = 0 .. N (before placement), on
     one track (:data:`TRACKS`).
 
@@ -251,6 +271,8 @@ def section_heights(surface, seed, length, n_intervals, obstacle=None, track=0,
         0 centre, 1 left, 2 right (above).
     track_width : float
         Distance between the left and right tracks [m] (landing area).
+    cross_slope : float
+        Cross slope of the section [rad] (:func:`cross_slope_heights`; 0: none).
 
     Returns
     -------
@@ -262,10 +284,18 @@ def section_heights(surface, seed, length, n_intervals, obstacle=None, track=0,
     ----------
     :mod:`terrain_profile.synthesis` (PSD surfaces), :mod:`terrain_profile.obstacles`.
     """
-    dx = length / n_intervals
     if track not in TRACKS:
         raise ValueError(f"track {track!r} is out of range: valid tracks are "
                          + ", ".join(f"{k} {name}" for k, name in TRACKS.items()))
+    heights = _surface_heights(surface, seed, length, n_intervals, obstacle, track,
+                               track_width)
+    return heights + cross_slope_heights(np.arange(n_intervals + 1) * (length / n_intervals),
+                                         track_offset(track, track_width), cross_slope)
+
+
+def _surface_heights(surface, seed, length, n_intervals, obstacle, track, track_width):
+    """section_heights without the cross slope."""
+    dx = length / n_intervals
     if surface == "flat" or (surface == ONE_SIDED and TRACKS[track] == "right"):
         return np.zeros(n_intervals + 1)
     if surface in obstacles.DEFAULTS:
@@ -278,8 +308,8 @@ def section_heights(surface, seed, length, n_intervals, obstacle=None, track=0,
             period = synthesis.synthesize(psd.MODELS[surface], length, n_intervals, seed)
         raw = np.append(period, period[0])
     else:  # landing_area
-        y = {"centre": 0.0, "left": 0.5 * track_width, "right": -0.5 * track_width}
-        raw = np.asarray(cut_profile(length, dx, seed, y[TRACKS[track]]), dtype=float)
+        raw = np.asarray(cut_profile(length, dx, seed, track_offset(track, track_width)),
+                         dtype=float)
         if raw.shape != (n_intervals + 1,) or not np.all(np.isfinite(raw)):
             raise ValueError(f"landing-area cut has shape {raw.shape} or non-finite heights: "
                              f"expected {n_intervals + 1} finite heights")
@@ -395,7 +425,8 @@ class Profile:
 
 def build_profile(surface=0, seed=0, length=DEFAULT_LENGTH, resolution=DEFAULT_RESOLUTION,
                   run_in=DEFAULT_RUN_IN, obstacle_height=0.0, obstacle_length=0.0,
-                  obstacle_angle=0.0, track=0, track_width=DEFAULT_TRACK_WIDTH):
+                  obstacle_angle=0.0, track=0, track_width=DEFAULT_TRACK_WIDTH,
+                  cross_slope=0.0):
     """Build a terrain profile from the FMU's parameters.
 
     Parameters
@@ -418,6 +449,9 @@ def build_profile(surface=0, seed=0, length=DEFAULT_LENGTH, resolution=DEFAULT_R
         left, 2 right.
     track_width : float
         Distance between the left and right tracks [m], (0, MAX_TRACK_WIDTH].
+    cross_slope : float
+        Cross slope of the section [rad], [-MAX_CROSS_SLOPE, MAX_CROSS_SLOPE]
+        (:func:`cross_slope_heights`: the left track rises, the right one falls).
 
     Returns
     -------
@@ -449,8 +483,11 @@ def build_profile(surface=0, seed=0, length=DEFAULT_LENGTH, resolution=DEFAULT_R
     if not (math.isfinite(track_width) and 0.0 < track_width <= MAX_TRACK_WIDTH):
         raise ValueError(f"track width {track_width!r} m is out of range: must be in "
                          f"(0, {MAX_TRACK_WIDTH:g}] m")
+    if not (math.isfinite(cross_slope) and abs(cross_slope) <= MAX_CROSS_SLOPE):
+        raise ValueError(f"cross slope {cross_slope!r} rad is out of range: must be in "
+                         f"[-{MAX_CROSS_SLOPE:g}, {MAX_CROSS_SLOPE:g}] rad")
     section = section_heights(name, int(seed), length, n_intervals, obstacle, track,
-                              float(track_width))
+                              float(track_width), float(cross_slope))
     dx = length / n_intervals
     n_before = math.ceil(run_in / dx - 1e-9)
     heights = np.concatenate((np.zeros(n_before), section))
