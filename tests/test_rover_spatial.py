@@ -305,3 +305,32 @@ def test_the_compiled_internal_steps_are_the_python_ones_bit_for_bit():
                            *(v for i in range(6) for v in rover.wheel_state(i))))
         records.append(record)
     assert records[0] == records[1]
+
+
+def test_mount_points_move_with_the_rigid_chassis():
+    """A point at the centre of mass has the chassis' accelerations; the velocity of a
+    point fixed to the chassis (spatial_multibody.point_velocity, from the free joint's
+    velocities) is the rate of its position (the chassis' position plus R r) over a
+    10 us step of a rover that falls and tumbles freely."""
+    from rover_spatial.spatial_multibody import point_velocity
+    points = [(0.0, 0.0, 0.0), (0.0, 0.5, 0.0), (0.3, -0.2, 0.25), (0.0, 0.0, 0.0)]
+    rover = spatial(mounts=points)
+    state = rover.get_state()
+    state["qvel"][3:6] = [1.0, 0.5, -0.3]  # angular velocity, body axes
+    rover.set_state(state)
+    no_load = [[0.0] * 15 + [rover.wheel_state(i)[2]] + [0.0] * 12 for i in range(6)]
+    step = rover.advance(0.001, no_load, 0.0)
+    assert step.mounts[0:3] == pytest.approx((*step.horizontal, step.az_mean), abs=1e-12)
+
+    def position_and_velocity(point):
+        data = rover.data
+        R = np.array(data.xmat[1]).reshape(3, 3)  # body 1: the chassis
+        return (np.array(data.xpos[1]) + R @ np.array(point),
+                np.array(point_velocity(data.qvel, data.xmat[1], point)))
+    h = 1e-5
+    for point in points[1:3]:
+        x0, v0 = position_and_velocity(point)
+        rover.advance(h, no_load, 0.0)
+        x1, v1 = position_and_velocity(point)
+        # semi-implicit Euler moves the bodies with the velocities at the step's end
+        assert (x1 - x0) / h == pytest.approx(v1, abs=1e-5)  # omega^2 r h / 2: 4e-6

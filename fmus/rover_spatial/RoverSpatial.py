@@ -15,7 +15,7 @@ from rover_spatial.rover_interface import (CONTROL, GEOMETRY, LOAD_INPUTS, MASSE
                                            WHEEL_OUTPUTS, RoverSlave, table_fields)
 from rover_spatial.rover_types import Drive, MassModel, SpeedControl
 from rover_spatial.spatial_model import DEFAULT_CHASSIS_WIDTH, DEFAULT_TRACK, WHEEL_NAMES
-from rover_spatial.spatial_multibody import (DEFAULT_HEADING_GAIN, SpatialBlowUp,
+from rover_spatial.spatial_multibody import (DEFAULT_HEADING_GAIN, MOUNTS, SpatialBlowUp,
                                              SpatialRover)
 
 WHEEL_IDS = tuple(range(1, len(WHEEL_NAMES) + 1))
@@ -65,12 +65,15 @@ CHASSIS_OUTPUTS = (
 )
 
 
+#: The mount points' outputs: per point j, its accelerations along world x, y, z.
+MOUNT_AXES = ("ax", "ay", "az")
+MOUNT_OUTPUTS = tuple(f"mount[{j}].{axis}" for j in range(1, MOUNTS + 1) for axis in MOUNT_AXES)
 #: The outputs _publish and the compiled step write, in their order (spatial_substeps.c,
 #: spatial_step).
 OUTPUTS = tuple(f"{prefix}[{i}].{key}" for i in WHEEL_IDS for prefix, key in (
     ("query", "x"), ("wheel", "x"), ("wheel", "z"), ("wheel", "vx"), ("wheel", "vz"),
     ("wheel", "omega"), ("wheel", "angle"), ("wheel", "vy"), ("motor", "torque"))
-) + tuple(name for name, *_ in CHASSIS_OUTPUTS)
+) + tuple(name for name, *_ in CHASSIS_OUTPUTS) + MOUNT_OUTPUTS
 
 
 class RoverSpatial(RoverSlave):
@@ -90,6 +93,17 @@ class RoverSpatial(RoverSlave):
         self.register_wheels(WHEEL_IDS, LOAD_INPUTS + LATERAL_INPUTS, SPATIAL_WHEEL_OUTPUTS)
         for name, unit, text in CHASSIS_OUTPUTS:
             self.output(name, unit=unit, description=text)
+        for j in range(1, MOUNTS + 1):
+            for axis, text in (("x", "forward"), ("y", "to the left"), ("z", "up")):
+                self.parameter(f"mount[{j}].{axis}", 0.0, unit="m", min=-10.0, max=10.0,
+                               description=f"mount point {j}: {axis} in the chassis frame "
+                                           f"from the chassis centre of mass, {text} "
+                                           "(default 0: the centroid)")
+        for j in range(1, MOUNTS + 1):
+            for axis, text in zip(MOUNT_AXES, ("x", "y", "z")):
+                self.output(f"mount[{j}].{axis}", unit="m/s2",
+                            description=f"mount point {j}: acceleration along world {text}, "
+                                        "mean over the last step (rigid chassis)")
         self._load_getters = [itemgetter(*(f"wheel[{i}].{key}"
                                            for key, *_ in LOAD_INPUTS + LATERAL_INPUTS))
                               for i in WHEEL_IDS]
@@ -105,16 +119,18 @@ class RoverSpatial(RoverSlave):
             Drive(self["motors.kp"], self["motors.ki"], self["motors.torque_max"]),
             gravity=self["gravity"], dt_max=self["step.internal"], x_rear=self["initial.x"],
             z_axle=self["initial.z"], speed_control=speed_control, track=self["track"],
-            chassis_width=self["chassis.width"], heading_gain=self["heading.kp"])
+            chassis_width=self["chassis.width"], heading_gain=self["heading.kp"],
+            mounts=[tuple(self[f"mount[{j}].{a}"] for a in "xyz") for j in range(1, MOUNTS + 1)])
         self._blow_up = None
 
     def setup(self):
         self.build()
-        self._publish(0.0, 0.0, [0.0] * len(WHEEL_IDS), (0.0, 0.0))
+        self._publish(0.0, 0.0, [0.0] * len(WHEEL_IDS), (0.0, 0.0), [0.0] * len(MOUNT_OUTPUTS))
 
     def step(self, t, h):
         step = self.advance_rover(t, h)
-        self._publish(step.az_mean, step.az_peak, step.torque_mean, step.horizontal)
+        self._publish(step.az_mean, step.az_peak, step.torque_mean, step.horizontal,
+                      step.mounts)
 
     def native_step(self):
         """The compiled step (SpatialRover.compiled_step): the outputs of _publish, in
@@ -123,7 +139,7 @@ class RoverSpatial(RoverSlave):
                                             for key, *_ in LOAD_INPUTS + LATERAL_INPUTS)
         return self.rover_native_step(inputs, OUTPUTS)
 
-    def _publish(self, az, az_peak, torques, horizontal):
+    def _publish(self, az, az_peak, torques, horizontal, mounts):
         rover = self.rover
         published = []
         for i, torque in zip(WHEEL_IDS, torques):
@@ -131,5 +147,6 @@ class RoverSpatial(RoverSlave):
             published += [x, x, z, vx, vz, omega, angle, vy, torque]
         x, y, z, _, vy, _, roll, pitch, yaw = rover.chassis_state()
         published += [x, y, z, rover.forward_speed(), vy, roll, pitch, yaw, az, az_peak,
-                      *rover.rocker_angles(), min(rover.tipover_margins()), *horizontal]
+                      *rover.rocker_angles(), min(rover.tipover_margins()), *horizontal,
+                      *mounts]
         self._values.update(zip(OUTPUTS, published))

@@ -61,6 +61,9 @@ PLANAR_VALUES = LOAD_SIZE + 7
 LOAD_VALUES = PLANAR_VALUES + 6
 #: Default heading gain k_psi [1/s] (module docstring): our choice.
 DEFAULT_HEADING_GAIN = 1.0
+#: Mount points on the chassis (as rover_planar.mounts.MOUNTS: the master's last one is
+#: the centroid).
+MOUNTS = 4
 #: Lateral side of each wheel (WHEEL_NAMES order): +1 left, -1 right.
 SIDE_SIGNS = tuple(1.0 if name.endswith("left") else -1.0 for name in WHEEL_NAMES)
 #: The body that carries each wheel's motor (WHEEL_NAMES order).
@@ -95,6 +98,41 @@ def lateral_wheel_load(lateral, dz, dvx, dvz, dvy):
     """
     fy0, fy_z, fy_vx, fy_vz, fy_vy = lateral
     return fy0 + fy_z * dz + fy_vx * dvx + fy_vz * dvz + fy_vy * dvy
+
+
+def point_velocity(qvel, xmat, point):
+    """World velocity of a point fixed to the chassis: v = v_c + omega x (R r), with the
+    chassis centroid's velocity v_c (the free joint's qvel[0:3], world axes), its angular
+    velocity omega = R qvel[3:6] (MuJoCo's free joint gives it in the body's axes) and R
+    its orientation (xmat, row-major, world = R body); rigid-body kinematics (e.g.
+    Meriam & Kraige, Engineering Mechanics: Dynamics, section 5/4). Plain floats, as
+    spatial_substeps.c computes it.
+
+    Parameters
+    ----------
+    qvel : sequence of floats
+        The chassis free joint's velocities (at least 6).
+    xmat : sequence of 9 floats
+        The chassis' orientation matrix, row-major.
+    point : sequence of 3 floats
+        (x, y, z) of the point in the chassis frame from its centre of mass [m].
+
+    Returns
+    -------
+    tuple of 3 floats
+        (vx, vy, vz) [m/s], world axes.
+    """
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = map(float, xmat)
+    px, py, pz = point
+    wx, wy, wz = map(float, qvel[3:6])
+    ox = r00 * wx + r01 * wy + r02 * wz
+    oy = r10 * wx + r11 * wy + r12 * wz
+    oz = r20 * wx + r21 * wy + r22 * wz
+    rx = r00 * px + r01 * py + r02 * pz
+    ry = r10 * px + r11 * py + r12 * pz
+    rz = r20 * px + r21 * py + r22 * pz
+    return (float(qvel[0]) + (oy * rz - oz * ry), float(qvel[1]) + (oz * rx - ox * rz),
+            float(qvel[2]) + (ox * ry - oy * rx))
 
 
 def wheel_frame(axle):
@@ -216,6 +254,10 @@ class SpatialRover:
         spatial_model's choices [m].
     heading_gain : float
         k_psi of the heading loop [1/s], >= 0 (0: no heading loop).
+    mounts : sequence of (float, float, float)
+        MOUNTS points fixed to the chassis, (x, y, z) in its frame [m] from its centre of
+        mass, whose accelerations each step gives (StepSummary.mounts); default: all at
+        the centre of mass.
     native : bool or None
         Run the internal steps by the compiled loop (:mod:`rover_spatial.spatial_native`):
         True requires it (ValueError where it cannot be loaded), False runs them in
@@ -225,13 +267,17 @@ class SpatialRover:
 
     def __init__(self, linkage, masses, drive, gravity, dt_max, x_rear, z_axle,
                  speed_control=None, track=DEFAULT_TRACK, chassis_width=DEFAULT_CHASSIS_WIDTH,
-                 heading_gain=DEFAULT_HEADING_GAIN, native=None):
+                 heading_gain=DEFAULT_HEADING_GAIN, mounts=None, native=None):
         if not (math.isfinite(dt_max) and dt_max > 0.0):
             raise ValueError(f"internal step {dt_max} s is out of range: must be > 0")
         if not (math.isfinite(heading_gain) and heading_gain >= 0.0):
             raise ValueError(f"heading gain {heading_gain} 1/s is out of range: must be >= 0")
         self.track = track
         self.heading_gain = heading_gain
+        self.mounts = (tuple(tuple(map(float, m)) for m in mounts) if mounts is not None
+                       else ((0.0, 0.0, 0.0),) * MOUNTS)
+        if len(self.mounts) != MOUNTS or any(len(m) != 3 for m in self.mounts):
+            raise ValueError(f"mount points: the rover has {MOUNTS} of (x, y, z)")
         self.linkage = linkage
         self.masses = masses
         self.dt_max = dt_max
@@ -311,6 +357,7 @@ class SpatialRover:
         c.h_max, c.dt_max, c.min_step = h_max, self.dt_max, MIN_INTERNAL_STEP
         c.wheel_mass, c.radius, c.speed_limit = self.masses.wheel_mass, self.radius, SPEED_LIMIT
         c.heading_gain, c.track = self.heading_gain, self.track
+        c.mount[:] = [v for m in self.mounts for v in m]
         loop = self.speed_loop
         c.speed_loop = loop is not None
         if loop is not None:
@@ -384,6 +431,8 @@ class SpatialRover:
                       for k in range(len(WHEEL_NAMES))]
         loads = [tuple(map(float, load)) for load in loads]
         vx_start, vy_start = float(data.qvel[0]), float(data.qvel[1])
+        chassis_xmat = data.xmat[self._chassis]
+        before = [point_velocity(data.qvel, chassis_xmat, m) for m in self.mounts]
         if self._native is None:
             out = self._python_substeps(loads, omega_refs, dt, n)
         else:
@@ -394,7 +443,9 @@ class SpatialRover:
         # to the state the step ended in, which wheel_state and chassis_state report
         self._kinematics()
         self._check_bounds()
-        return StepSummary(az_mean=(vc - vc_start) / h, az_peak=peak,
+        after = [point_velocity(data.qvel, data.xmat[self._chassis], m) for m in self.mounts]
+        mounts = [(v1 - v0) / h for a, b in zip(before, after) for v0, v1 in zip(a, b)]
+        return StepSummary(az_mean=(vc - vc_start) / h, az_peak=peak, mounts=mounts,
                            horizontal=((float(data.qvel[0]) - vx_start) / h,
                                        (float(data.qvel[1]) - vy_start) / h),
                            torque_mean=[s / n for s in sums])

@@ -21,6 +21,8 @@ LIBRARY = Path(__file__).with_name("spatial_substeps.so")
 WHEELS = 6
 LOAD_VALUES = 28
 RESULTS = 3 + WHEELS
+#: Mount points (spatial_substeps.c MOUNTS; spatial_multibody.MOUNTS).
+MOUNTS = 4
 
 _STEP = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_void_p)
 _OBJECT_VELOCITY = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int,
@@ -135,6 +137,7 @@ class StepContext(ctypes.Structure):
                 ("min_step", ctypes.c_double), ("wheel_mass", ctypes.c_double),
                 ("radius", ctypes.c_double), ("speed_limit", ctypes.c_double),
                 ("heading_gain", ctypes.c_double), ("track", ctypes.c_double),
+                ("mount", ctypes.c_double * (3 * MOUNTS)),
                 ("speed_loop", ctypes.c_long), ("loop_kp", ctypes.c_double),
                 ("loop_ki", ctypes.c_double), ("loop_slip_max", ctypes.c_double),
                 ("loop_integral", ctypes.c_double),

@@ -17,7 +17,7 @@
 
 #include "rover_loads.h"
 
-enum { WHEELS = 6, PLANAR_VALUES = 22, LOAD_VALUES = 28 };
+enum { WHEELS = 6, PLANAR_VALUES = 22, LOAD_VALUES = 28, MOUNTS = 4 };
 
 /* Mirrors rover_spatial.spatial_multibody.NativeCore (ctypes). */
 typedef struct {
@@ -60,6 +60,7 @@ typedef struct {
     long rocker_qpos[2];     /* the rockers' (left, right) */
     double h_max, dt_max, min_step, wheel_mass, radius, speed_limit;
     double heading_gain, track;
+    double mount[3 * MOUNTS];  /* the mount points, (x, y, z) in the chassis frame */
     long speed_loop;         /* 1: the speed loop sets the rim speed */
     double loop_kp, loop_ki, loop_slip_max;
     double loop_integral;    /* the state of the compiled step: the loops' integrals */
@@ -137,6 +138,20 @@ void spatial_substeps(const NativeCore* c, const double* loads, const double* om
     for (int k = 0; k < WHEELS; ++k) out[3 + k] = sums[k];
 }
 
+/* spatial_multibody.point_velocity: the world velocity of the chassis point p (body
+ * frame) from the free joint's qvel and the chassis' xmat R */
+static void point_velocity(const double* qvel, const double* R, const double* p, double* v) {
+    double ox = R[0] * qvel[3] + R[1] * qvel[4] + R[2] * qvel[5];
+    double oy = R[3] * qvel[3] + R[4] * qvel[4] + R[5] * qvel[5];
+    double oz = R[6] * qvel[3] + R[7] * qvel[4] + R[8] * qvel[5];
+    double rx = R[0] * p[0] + R[1] * p[1] + R[2] * p[2];
+    double ry = R[3] * p[0] + R[4] * p[1] + R[5] * p[2];
+    double rz = R[6] * p[0] + R[7] * p[1] + R[8] * p[2];
+    v[0] = qvel[0] + (oy * rz - oz * ry);
+    v[1] = qvel[1] + (oz * rx - ox * rz);
+    v[2] = qvel[2] + (ox * ry - oy * rx);
+}
+
 /* spatial_multibody.euler_angles: roll, pitch (nose up), yaw of the quaternion q */
 static void euler_angles(const double* q, double* roll, double* pitch, double* yaw) {
     double w = q[0], x = q[1], y = q[2], z = q[3];
@@ -169,7 +184,8 @@ static double tipover_margin(const double* com, const double* front, const doubl
  * RoverSpatial.step: in = speed_command, then the WHEELS x LOAD_VALUES load inputs; out =
  * RoverSpatial's outputs in the order of its OUTPUTS (per wheel query x, x, z, vx, vz,
  * omega, angle, vy, motor torque; then chassis x, y, z, vx, vy, roll, pitch, yaw, az,
- * az_peak, rocker left and right, tip-over margin, ax, ay). Declines (returns 1, the state put
+ * az_peak, rocker left and right, tip-over margin, ax, ay; then each mount point's ax,
+ * ay, az). Declines (returns 1, the state put
  * back: the Python step reports it) a step longer than h_max and a blow-up.
  */
 int spatial_step(StepContext* r, const double* in, double* out, double h) {
@@ -195,6 +211,9 @@ int spatial_step(StepContext* r, const double* in, double* out, double h) {
     }
     double turn = r->heading_gain * yaw * 0.5 * r->track;
     double vx_start = c->qvel[0], vy_start = c->qvel[1];
+    double before[MOUNTS][3];
+    for (int j = 0; j < MOUNTS; ++j)
+        point_velocity(c->qvel, c->xmat + 9 * r->chassis, r->mount + 3 * j, before[j]);
     double omega_ref[WHEELS], integral[WHEELS], sub[3 + WHEELS];
     for (int k = 0; k < WHEELS; ++k) {
         omega_ref[k] = (rim + (k < 3 ? 1.0 : -1.0) * turn) / r->radius;
@@ -261,5 +280,10 @@ int spatial_step(StepContext* r, const double* in, double* out, double h) {
     ch[12] = right < left ? right : left;
     ch[13] = (c->qvel[0] - vx_start) / h;
     ch[14] = (c->qvel[1] - vy_start) / h;
+    for (int j = 0; j < MOUNTS; ++j) {
+        double after[3];
+        point_velocity(c->qvel, c->xmat + 9 * r->chassis, r->mount + 3 * j, after);
+        for (int a = 0; a < 3; ++a) ch[15 + 3 * j + a] = (after[a] - before[j][a]) / h;
+    }
     return 0;
 }
