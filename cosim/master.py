@@ -244,21 +244,34 @@ def apply_settings(params, settings, groups):
             params[target].update(values)
 
 
-def check_mounts(mounts):
-    """The mount points of Case.mounts as (name, x, z) tuples; ValueError naming a bad
-    one: more than USER_MOUNTS, a name that is empty, repeated, CENTROID or not letters,
-    digits, "_" and "-", or a position outside [-10, 10] m (RoverPlanar's range)."""
-    mounts = tuple((str(name), float(x), float(z)) for name, x, z in mounts)
+def check_mounts(mounts, rover="planar"):
+    """The mount points of Case.mounts: (name, x, z) tuples for the planar rover, (name,
+    x, y, z) for the spatial one (a point given as (name, x, z) there is on the chassis'
+    centre plane, y = 0); ValueError naming a bad one: more than USER_MOUNTS, a name that
+    is empty, repeated, CENTROID or not letters, digits, "_" and "-", a position outside
+    [-10, 10] m (the rovers' range), a y for the planar rover."""
+    normalized = []
+    for point in mounts:
+        name, *position = point
+        position = [float(v) for v in position]
+        if rover == "spatial" and len(position) == 2:
+            position = [position[0], 0.0, position[1]]
+        if len(position) != (3 if rover == "spatial" else 2):
+            raise ValueError(f"mount {name}: {len(position)} coordinates: the planar rover's "
+                             "points are x, z (in its plane), the spatial rover's x, y, z")
+        normalized.append((str(name), *position))
+    mounts = tuple(normalized)
     if len(mounts) > USER_MOUNTS:
         raise ValueError(f"{len(mounts)} mount points: at most {USER_MOUNTS} (with the "
                          f"{CENTROID}, RoverPlanar's {MOUNT_SLOTS})")
-    names = [name for name, _, _ in mounts]
-    for name, x, z in mounts:
+    names = [name for name, *_ in mounts]
+    axes = ("x", "y", "z") if rover == "spatial" else ("x", "z")
+    for name, *position in mounts:
         if not name or name == CENTROID or names.count(name) > 1 or \
                 not all(c.isalnum() or c in "_-" for c in name):
             raise ValueError(f"mount name {name!r}: names are letters, digits, '_' and '-', "
                              f"each once, not {CENTROID!r} (always a mount point)")
-        for axis, value in (("x", x), ("z", z)):
+        for axis, value in zip(axes, position):
             if not (math.isfinite(value) and -10.0 <= value <= 10.0):
                 raise ValueError(f"mount {name}: {axis} = {value!r} m is out of range: "
                                  "must be in [-10, 10] m")
@@ -266,11 +279,15 @@ def check_mounts(mounts):
 
 
 def mount_points(case):
-    """[(name, slot j, x [m], z [m])] of the environment's points: the case's mounts in
-    mount[1] ..., then the centroid in mount[MOUNT_SLOTS]; [] without mounts."""
-    mounts = check_mounts(case.mounts)
+    """[(name, slot j, x [m], z [m])] of the environment's points, with y [m] after z on
+    the spatial rover: the case's mounts in mount[1] ..., then the centroid in
+    mount[MOUNT_SLOTS]; [] without mounts."""
+    mounts = check_mounts(case.mounts, case.rover)
     if not mounts:
         return []
+    if case.rover == "spatial":
+        return ([(name, j, x, z, y) for j, (name, x, y, z) in enumerate(mounts, start=1)]
+                + [(CENTROID, MOUNT_SLOTS, 0.0, 0.0, 0.0)])
     return ([(name, j, x, z) for j, (name, x, z) in enumerate(mounts, start=1)]
             + [(CENTROID, MOUNT_SLOTS, 0.0, 0.0)])
 

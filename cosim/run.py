@@ -106,7 +106,8 @@ def build_parser():
     parser.add_argument("--mount", dest="mounts", action="append", default=[],
                         metavar="NAME=X,Z",
                         help=f"a mount point on the chassis (x forward, z up, metres from "
-                             f"its centre of mass; at most {master.USER_MOUNTS}, repeatable): "
+                             f"its centre of mass; NAME=X,Y,Z with --rover spatial, y to the "
+                             f"left; at most {master.USER_MOUNTS}, repeatable): "
                              "writes its vibration environment, with the centroid's "
                              "(mounts.csv, psd.csv, srs.csv, psd.png, srs.png, "
                              "summary.json's environment)")
@@ -165,7 +166,7 @@ def case_from_args(args):
             for name, default in CASE_DEFAULTS.items()}
     mounts = tuple(parse_mount(text) for text in args.mounts)
     return master.Case(**case, step=args.step, soil=args.soil, settings=settings,
-                       mounts=master.check_mounts(mounts), rover=args.rover)
+                       mounts=master.check_mounts(mounts, args.rover), rover=args.rover)
 
 
 def read_test_level(path):

@@ -77,17 +77,18 @@ def run_key(parameters, backend):
 
 
 def parse_mount(text):
-    """``NAME=X,Z`` -> (name, x [m], z [m])."""
+    """``NAME=X,Z`` -> (name, x [m], z [m]); ``NAME=X,Y,Z`` (the spatial rover's) ->
+    (name, x, y, z)."""
     name, sep, position = text.partition("=")
     parts = position.split(",")
     try:
-        if not sep or len(parts) != 2:
+        if not sep or len(parts) not in (2, 3):
             raise ValueError
-        x, z = (float(p) for p in parts)
+        coordinates = tuple(float(p) for p in parts)
     except ValueError:
         raise ValueError(f"--mount {text!r}: expected NAME=X,Z (metres in the chassis frame), "
-                         "e.g. payload=0.2,0.3") from None
-    return name, x, z
+                         "e.g. payload=0.2,0.3, or NAME=X,Y,Z for --rover spatial") from None
+    return (name, *coordinates)
 
 
 def fmu_versions(backend, system=None, rover="planar"):
@@ -131,8 +132,8 @@ def rerun_command(case, backend, ssp_file=None, parameter_set=None):
     for instance, values in sorted(case.settings.items()):
         words += [w for variable, value in sorted(values.items())
                   for w in ("--set", f"{instance}.{variable}={float(value)!r}")]
-    for name, x, z in case.mounts:
-        words += ["--mount", f"{name}={float(x)!r},{float(z)!r}"]
+    for name, *position in case.mounts:
+        words += ["--mount", f"{name}=" + ",".join(repr(float(v)) for v in position)]
     if backend == "direct":
         words.append("--direct")
     return shlex.join(words)
@@ -155,7 +156,8 @@ def run_record(case, backend, system=None, parameter_set=None):
         ssp_record = {"file": str(system.path), "sha256": file_sha256(system.path),
                       "parameter_set": parameter_set}
     return {"rover": case.rover, "soil": soil,
-            **({"mounts": {name: [x, z] for name, x, z in case.mounts}} if case.mounts else {}),
+            **({"mounts": {name: list(position) for name, *position in case.mounts}}
+               if case.mounts else {}),
             "settings": {inst: {var: float(v) for var, v in sorted(values.items())}
                          for inst, values in sorted(case.settings.items())},
             "backend": backend, "ssp": ssp_record,

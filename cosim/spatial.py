@@ -53,7 +53,9 @@ ROVER_RECORD = (("chassis.x", "chassis.y", "chassis.z", "chassis.vx", "chassis.v
                  "chassis.roll", "chassis.pitch", "chassis.yaw", "chassis.az",
                  "chassis.az_peak", "chassis.ax", "chassis.ay", "rocker.left",
                  "rocker.right", "tipover.margin")
-                + tuple(f"motor[{i}].torque" for i in WHEELS))
+                + tuple(f"motor[{i}].torque" for i in WHEELS)
+                + tuple(f"mount[{j}].{axis}" for j in range(1, master.MOUNT_SLOTS + 1)
+                        for axis in ("ax", "ay", "az")))
 ROVER_QUERY = tuple(f"query[{i}].x" for i in WHEELS)
 ROVER_WHEEL = tuple(f"wheel[{i}].{s}" for i in WHEELS for s in WHEEL_STATE)
 TERRAIN_OUT = master.TERRAIN_OUT
@@ -82,14 +84,13 @@ def connections():
 
 def parameters(case, soil_codes):
     """{instance: {variable: value}} of ``case`` (a master.Case with rover "spatial"):
-    the case's terrain on both tracks (each its track.side), its soil on the six wheels,
-    then the settings, a group's ("wheels": the six wheels, "terrain": both tracks)
+    the case's terrain on both tracks (each its track.side), its mount points (x, y, z)
+    on the rover, its soil on the six wheels, then the settings, a group's ("wheels": the six wheels, "terrain": both tracks)
     before an instance's own, whatever their order."""
     case.check()
-    if case.mounts:
-        raise ValueError("mount points are RoverPlanar's (its mount[j] parameters): the "
-                         "spatial rover has none yet; drop --mount or use --rover planar")
     params = {name: {} for name in INSTANCES}
+    for j, (_, x, y, z) in enumerate(master.check_mounts(case.mounts, "spatial"), start=1):
+        params["rover"].update({f"mount[{j}].x": x, f"mount[{j}].y": y, f"mount[{j}].z": z})
     for terrain, side in TRACKS.items():
         params[terrain].update(surface=master.SURFACES[case.surface], seed=int(case.seed),
                                length=float(case.length), **{"track.side": side})

@@ -28,7 +28,7 @@ def identical_tracks(tmp_path_factory):
     out = tmp_path_factory.mktemp("identical")
     spatial_run = run("--rover", "spatial", "--surface", "rough_mare", "--length", 2,
                       "--set", "terrain_right.track.side=1", "--outputs", "data",
-                      "--out", out / "spatial")
+                      "--mount", "payload=0.2,0.1,0.3", "--out", out / "spatial")
     planar_run = run("--surface", "rough_mare", "--length", 2, "--outputs", "summary",
                      "--out", out / "planar")
     assert spatial_run.returncode == 0, spatial_run.stderr
@@ -77,7 +77,8 @@ def test_the_one_sided_obstacle_rolls_the_rover_and_leaves_a_margin(tmp_path):
 
 
 @pytest.mark.parametrize("args, message", [
-    (["--mount", "payload=0.2,0.3"], "mount points are RoverPlanar's"),
+    (["--mount", "payload=0.2,0.3,0.1,0.4"], "expected NAME=X,Z"),
+    (["--mount", "payload=0.2,11,0.1"], "mount payload: y = 11.0 m is out of range"),
     (["--set", "wheel7.soil.c=100"], "unknown instance 'wheel7'"),
     (["--set", "terrain_right.track.width=-1"], "terrain_right"),
 ])
@@ -112,3 +113,27 @@ def test_a_cross_slope_rolls_the_rover_and_takes_its_angle_off_the_tipover_margi
     figures = json.loads((tmp_path / "cross" / "summary.json").read_text())
     assert figures["peak_roll_deg"] == pytest.approx(15.0, abs=1.5)
     assert figures["min_tipover_margin_deg"] == pytest.approx(48.3 - 15.0, abs=3.0)
+
+
+def test_the_spatial_rovers_mount_points_have_three_axes(identical_tracks):
+    """Issue 27's environment at the spatial rover's mount points (--mount NAME=X,Y,Z):
+    mounts.csv, psd.csv and srs.csv with each point's az, ax and ay, and the summary's
+    GRMS per axis; a point at y = 0.1 m beside the centre line on tracks that do not roll
+    the rover has a lateral acceleration of its own only through the yaw."""
+    figures, _, folder = identical_tracks
+    for name in ("mounts.csv", "psd.csv", "srs.csv"):
+        header = (folder / name).read_text().splitlines()[0]
+        assert all(f'"{point}.{axis} ' in header for point in ("payload", "centroid")
+                   for axis in ("az", "ax", "ay")), (name, header)
+    points = figures["environment"]["points"]
+    assert (points["payload"]["x_m"], points["payload"]["y_m"], points["payload"]["z_m"]) == \
+        (0.2, 0.1, 0.3)
+    for axis in ("az", "ax", "ay"):
+        assert points["centroid"][axis]["grms_g"] >= 0.0
+    assert points["centroid"]["ay"]["grms_g"] < 0.1 * points["centroid"]["az"]["grms_g"]
+
+
+def test_a_planar_mount_point_has_no_y(tmp_path):
+    proc = run("--mount", "payload=0.2,0.1,0.3", "--length", 1, "--out", tmp_path / "bad")
+    assert proc.returncode == 2
+    assert "the planar rover's points are x, z" in proc.stderr

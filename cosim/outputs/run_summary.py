@@ -23,7 +23,7 @@ import numpy as np
 from cosim import analysis, vibration
 from cosim.outputs import PLOTS
 from cosim.outputs.staging import check_name, check_own_folder
-from cosim.outputs.stats import AXES, RECORD_CHUNK, SRS_Q, RunStats, wheels_of
+from cosim.outputs.stats import RECORD_CHUNK, SRS_Q, RunStats, wheels_of
 
 
 #: What a run writes into its folder, by name (run.py --outputs, experiment specs).
@@ -264,9 +264,9 @@ def environment_figures(stats, test_level=None):
                         f"({segment * env.step:g} s): no environment"}
     out = {"points": {}}
     worst = None
-    for name, _, x, z in env.points:
-        point = {"x_m": x, "z_m": z}
-        for axis in AXES:
+    for name, _, x, z, *y in env.points:
+        point = {"x_m": x, **({"y_m": y[0]} if y else {}), "z_m": z}
+        for axis in env.axes:
             f, psd, info = env.psd[(name, axis)].result()
             k = 1 + int(np.argmax(psd[1:]))
             srs = env.srs[(name, axis)].peak

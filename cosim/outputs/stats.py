@@ -231,6 +231,8 @@ SRS_Q = 10.0
 SRS_LOWEST = 1.0
 SRS_HIGHEST_PER_RATE = 0.1
 AXES = ("az", "ax")
+#: The axes of the spatial rover's mount points (their points carry a y).
+AXES_3D = ("az", "ax", "ay")
 
 
 class Environment:
@@ -241,8 +243,10 @@ class Environment:
 
     Parameters
     ----------
-    points : list of (str, int, float, float)
-        (name, RoverPlanar mount slot j, x [m], z [m]) (cosim.master.mount_points).
+    points : list of tuples
+        (name, mount slot j, x [m], z [m]), and y [m] after z for the spatial rover
+        (cosim.master.mount_points): its points have three axes (AXES_3D), the planar
+        rover's two (AXES).
     step : float
         Sample interval: the communication step [s].
     """
@@ -252,8 +256,10 @@ class Environment:
         self.step = float(step)
         self.srs_frequencies = vibration.srs_frequencies(SRS_LOWEST,
                                                          SRS_HIGHEST_PER_RATE / self.step)
+        #: The points' axes (AXES or AXES_3D).
+        self.axes = AXES_3D if any(len(p) == 5 for p in points) else AXES
         #: (point name, axis) of each spectrum, the points in order, az before ax
-        self.keys = [(name, axis) for name, *_ in points for axis in AXES]
+        self.keys = [(name, axis) for name, *_ in points for axis in self.axes]
         self.psd = {key: vibration.WelchPsd(self.step, PSD_RESOLUTION) for key in self.keys}
         self.srs = {key: vibration.StreamedSrs(self.step, self.srs_frequencies, SRS_Q)
                     for key in self.keys}
@@ -267,7 +273,7 @@ class Environment:
     def columns(self):
         """The record's columns of the points' accelerations, with (name, axis)."""
         return [((name, axis), f"rover.mount[{j}].{axis}")
-                for name, j, *_ in self.points for axis in AXES]
+                for name, j, *_ in self.points for axis in self.axes]
 
     def add(self, col, mask):
         """Add the rows ``mask`` of the record's columns ``col`` ({name: values})."""

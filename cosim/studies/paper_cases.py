@@ -157,7 +157,7 @@ def environment_table(rows):
         if isinstance(figures, str) or "points" not in (figures.get("environment") or {}):
             continue
         for name, point in figures["environment"]["points"].items():
-            for axis in ("az", "ax"):
+            for axis in [a for a in ("az", "ax", "ay") if a in point]:
                 e = point[axis]
                 lines.append(f"| {surface} | {speed:g} | {name} ({point['x_m']:g}, "
                              f"{point['z_m']:g} m) | {axis} | {1e3 * e['grms_g']:.2f} | "
