@@ -286,3 +286,24 @@ def test_a_sweep_with_mount_points_reports_their_p95_50_environment(tmp_path):
                                rtol=1e-8)
     assert list((out / "report").glob("srs_p95_50_*.csv"))
     assert "Maximum predicted environment (P95/50" in (out / "report" / "summary.md").read_text()
+
+
+def test_a_sweep_runs_both_rovers_and_the_report_keeps_them_apart(tmp_path):
+    """``rover`` is a case field of a spec (issue 28): the spatial rover's runs go
+    through cosim.systems and the report groups them apart from the planar ones."""
+    spec = tmp_path / "rovers.toml"
+    spec.write_text('[experiment]\nname = "rovers"\noutputs = "summary"\n[fixed]\n'
+                    'length = 0.5\nspeed = 800.0\nsurface = "flat"\n"terrain.run_in" = 0.3\n'
+                    '[factors]\nrover = ["planar", "spatial"]\n')
+    out = tmp_path / "out"
+    done = run_cli("run", str(spec), "--out", str(out))
+    assert done.returncode == 0, done.stderr
+    rows = rows_of(out)
+    assert [r["status"] for r in rows] == ["done"] * 2
+    summaries = [r["summary"] for r in rows]
+    assert sorted(s["rover"] for s in summaries) == ["planar", "spatial"]
+    assert sum("peak_roll_deg" in s for s in summaries) == 1
+    report = run_cli("report", str(out))
+    assert report.returncode == 0, report.stderr
+    header, *lines = (out / "report" / "summary.csv").read_text().splitlines()
+    assert "rover" in header and len(lines) == 2

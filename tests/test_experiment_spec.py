@@ -85,7 +85,8 @@ def test_fmu_parameters_become_settings():
 
 @pytest.mark.parametrize("factors, message", [
     ('sped = [100.0]', "unknown name 'sped' (did you mean 'speed'?)"),
-    ('"wheel4.x" = [1.0]', "unknown name 'wheel4.x'"),
+    ('"wheel7.x" = [1.0]', "unknown name 'wheel7.x'"),
+    ('rover = ["planar", "walker"]', "unknown rover 'walker'"),
     ('wheels.soil.c = [1.0]', "write an FMU parameter as a quoted key"),
     ('"terrain.seed" = [1]', "use 'seed' instead"),
     ('"wheel2.soil.set" = [1]', "use 'soil' instead"),
@@ -176,6 +177,30 @@ def test_checked_against_the_model(factors, message):
     with pytest.raises(SpecError) as info:
         check_against_model(spec, MODEL, ["lrv_medium", "lrv_dense"])
     assert message in str(info.value)
+
+
+def test_a_spatial_instance_needs_the_spatial_rover():
+    """wheel4 .. wheel6 and terrain_right are the spatial system's (cosim.spatial): a
+    planar spec that sets one is refused, a spatial one checks it against its FMU."""
+    model = {**MODEL, "RoverSpatial": {"heading.kp": "Real"}}
+    with pytest.raises(SpecError, match="the planar rover's system has no instance 'wheel5'"):
+        check_against_model(spec_with('"wheel5.vanes.count" = [10, 12]'), model, ["lrv_medium"])
+    spatial = spec_with('"wheel5.vanes.count" = [10, 12]', fixed='rover = "spatial"\n'
+                        '"rover.heading.kp" = 0.5')
+    check_against_model(spatial, model, ["lrv_medium"])  # no error
+    with pytest.raises(SpecError, match="RoverSpatial has no parameter 'internal_step'"):
+        check_against_model(spec_with('rover = ["planar", "spatial"]',
+                                      fixed='"rover.internal_step" = 1e-3'), model,
+                            ["lrv_medium"])
+
+
+def test_a_planar_run_keeps_its_key_and_a_spatial_one_has_its_own():
+    planar = list(parse(SMALL).runs())
+    stated = list(parse(SMALL.replace("[fixed]", '[fixed]\nrover = "planar"')).runs())
+    spatial = list(parse(SMALL.replace("[fixed]", '[fixed]\nrover = "spatial"')).runs())
+    assert [r.key for r in stated] == [r.key for r in planar]
+    assert "rover" not in planar[0].parameters and spatial[0].parameters["rover"] == "spatial"
+    assert not {r.key for r in spatial} & {r.key for r in planar}
 
 
 def test_valid_against_the_model():

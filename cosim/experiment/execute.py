@@ -88,10 +88,14 @@ class CaseRunner:
         section passed `plan` and failed only as runs)."""
         from fmpy import read_model_description
 
-        from cosim import master
+        from cosim import master, spatial, systems
         from cosim.build import ensure_fmu
         parameters = {}
-        for fmu in sorted(set(master.INSTANCES.values())):
+        rovers = spec.values_of("rover") or ["planar"]
+        fmus = set(master.INSTANCES.values()) if "planar" in rovers else set()
+        if "spatial" in rovers:
+            fmus |= set(spatial.INSTANCES.values())
+        for fmu in sorted(fmus):
             md = read_model_description(str(ensure_fmu(fmu)))
             parameters[fmu] = {v.name: v.type for v in md.modelVariables
                                if v.causality == "parameter"}
@@ -102,7 +106,7 @@ class CaseRunner:
         for p in spec.case_combinations():
             case = master.Case(**p)
             try:
-                case.parameters(codes)
+                systems.parameters(case, codes)
                 master.check_run_size(case)
             except ValueError as exc:
                 run = experiment_spec.Run(p, spec.backend, experiment_spec.run_key(p, spec.backend))
@@ -110,12 +114,12 @@ class CaseRunner:
 
     def __call__(self, parameters, folder):
         """Run one case into ``folder``; returns its summary figures."""
-        from cosim import master, runs
+        from cosim import master, runs, systems
         from cosim.outputs import run_summary
         case = master.Case(**parameters)
         backend = master.FmiBackend() if self.backend == "fmi" else master.DirectBackend()
         try:
-            result = master.simulate(case, backend, record=runs.streamed_record(
+            result = systems.simulate(case, backend, record=runs.streamed_record(
                 Path(folder), case, self.outputs, self.timeseries))
         except master.SimulationFailed as exc:
             runs.save_failure(exc.result, Path(folder), runs.run_record(case, self.backend), exc)

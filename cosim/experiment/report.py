@@ -87,6 +87,7 @@ def levels_of(row):
     """{factor name: value} of a recorded run (settings as INSTANCE.VARIABLE)."""
     p = row["parameters"]
     levels = {name: p[name] for name in ("surface", "speed", "length", "step", "soil", "seed")}
+    levels["rover"] = p.get("rover", "planar")
     levels["backend"] = row["backend"]
     for instance, values in sorted(p["settings"].items()):
         for variable, value in sorted(values.items()):

@@ -44,16 +44,21 @@ try:
 except ModuleNotFoundError:  # Python 3.10: the same parser from PyPI (see pyproject.toml)
     import tomli as tomllib
 
-from cosim import cli, master
+from cosim import cli, master, spatial
 from cosim.cli import MAX_SEED, check_speed
 from cosim.outputs.run_summary import OUTPUTS
 from cosim.outputs.time_series import TIMESERIES, check_timeseries
 from cosim.runs import (RESERVED, Run, canonical, is_number, parse_mount, run_key,
                         with_mounts)
 
-CASE_FIELDS = ("surface", "speed", "length", "seed", "step", "soil")
-GROUP_INSTANCES = tuple(master.INSTANCES) + ("wheels",)
-WHEEL_INSTANCES = tuple(f"wheel{i}" for i in master.WHEELS)
+CASE_FIELDS = ("surface", "speed", "length", "seed", "step", "soil", "rover")
+#: The instances a setting may name: the planar system's, the spatial one's (cosim.spatial),
+#: and the groups ("wheels": every wheel of the run's system).
+GROUP_INSTANCES = tuple(dict.fromkeys(tuple(master.INSTANCES) + tuple(spatial.INSTANCES)
+                                      + ("wheels",)))
+WHEEL_INSTANCES = tuple(f"wheel{i}" for i in spatial.WHEELS)
+#: {rover: the instances of its system} (check_against_model).
+SYSTEM_INSTANCES = {"planar": master.INSTANCES, "spatial": spatial.INSTANCES}
 BACKENDS = ("fmi", "direct")
 DEFAULT_MAX_RUNS = 10_000
 TABLES = ("experiment", "fixed", "factors")
@@ -168,9 +173,12 @@ def check_value(name, value):
         if not is_number(value) or not math.isfinite(value):
             raise SpecError(f"value {value!r} is not a finite number")
         return value
-    if name in ("surface", "soil"):
+    if name in ("surface", "soil", "rover"):
         if not isinstance(value, str):
             raise SpecError(f"value {value!r} is not a string")
+        if name == "rover" and value not in master.ROVERS:
+            raise SpecError(f"unknown rover {value!r}: valid rovers are "
+                            f"{', '.join(master.ROVERS)}")
         if name == "surface" and value not in master.SURFACES:
             raise SpecError(f"unknown surface {value!r}: valid surfaces are "
                             f"{', '.join(master.SURFACES)}")
@@ -369,6 +377,8 @@ def run_parameters(values):
     parameters["settings"] = settings
     if parameters["step"] is None:
         parameters["step"] = master.default_step(parameters["surface"])
+    if parameters["rover"] == "planar":  # a planar run keeps the key it had before the
+        del parameters["rover"]          # spatial rover (runs.with_rover)
     return parameters
 
 
@@ -379,25 +389,33 @@ def check_against_model(spec, parameters, soils):
     ----------
     spec : Spec
     parameters : dict
-        {FMU name: {parameter name: FMI type name ("Real", "Integer", ...)}}.
+        {FMU name: {parameter name: FMI type name ("Real", "Integer", ...)}} of the FMUs
+        of every rover the spec runs.
     soils : collection of str
         Valid soil set names.
     """
     for soil in spec.values_of("soil"):
         if soil not in soils:
             raise SpecError(f"soil {soil!r}: unknown soil set, valid are {', '.join(soils)}")
+    rovers = spec.values_of("rover") or ["planar"]
     for name in spec.names():
         kind = split_name(name)
         if kind[0] != "setting":
             continue
         _, instance, variable = kind
-        fmu = master.INSTANCES["wheel1" if instance == "wheels" else instance]
-        known = parameters[fmu]
-        if variable not in known:
-            hint = difflib.get_close_matches(variable, known, n=1)
-            hint = f" (did you mean {hint[0]!r}?)" if hint else ""
-            raise SpecError(f"{name!r}: {fmu} has no parameter {variable!r}{hint}; its "
-                            f"parameters are {', '.join(sorted(known))}")
+        for rover in rovers:
+            instances = SYSTEM_INSTANCES[rover]
+            if instance != "wheels" and instance not in instances:
+                raise SpecError(f"{name!r}: the {rover} rover's system has no instance "
+                                f"{instance!r}; its instances are "
+                                f"{', '.join(list(instances) + ['wheels'])}")
+            fmu = instances["wheel1" if instance == "wheels" else instance]
+            known = parameters[fmu]
+            if variable not in known:
+                hint = difflib.get_close_matches(variable, known, n=1)
+                hint = f" (did you mean {hint[0]!r}?)" if hint else ""
+                raise SpecError(f"{name!r}: {fmu} has no parameter {variable!r}{hint}; "
+                                f"its parameters are {', '.join(sorted(known))}")
         if known[variable] == "Integer":
             for value in spec.values_of(name):
                 try:
