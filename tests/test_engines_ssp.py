@@ -420,3 +420,8 @@ if __name__ == "__main__":
         t, y = globals()[f"run_{engine}"](Path(path), set_name, float(step))
         np.savez(out, t=t, y=y)
         print(json.dumps({"engine": engine, "rows": len(t)}), flush=True)
+        # The engine has run and freed its FMUs and the results are written: end without
+        # the interpreter's finalization, in which an engine's own threads and libraries
+        # are torn down in an order we do not control (once in 27 runs of Ecos on the
+        # spatial archive, a segmentation fault after this line; not reproduced since).
+        os._exit(0)
