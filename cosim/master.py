@@ -593,11 +593,12 @@ def record_columns():
 @dataclass(frozen=True)
 class System:
     """A coupled system a case can run: its instances ({name: FMU name}), its parameters
-    (a function of the case and WheelSoil's soil codes) and its run (after the handles
-    are made: _run's signature)."""
+    (a function of the case and WheelSoil's soil codes), its run (after the handles are
+    made: _run's signature) and its connections (a function: connections()'s list)."""
     instances: dict
     parameters: object
     run: object
+    connections: object
 
 
 def simulate(case, backend=None, progress=None, max_time=None, record=None, system=None):
@@ -796,7 +797,7 @@ def run_loop(case, terrain, line, before, after, columns, record_pick, rear_x, p
 
 
 #: The planar rover's system (this module's).
-PLANAR = System(INSTANCES, Case.parameters, _run)
+PLANAR = System(INSTANCES, Case.parameters, _run, connections)
 
 
 def _python_calls(calls, h):

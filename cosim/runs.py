@@ -96,12 +96,9 @@ def fmu_versions(backend, system=None, rover="planar"):
     FMUs a run of ``rover`` (master.ROVERS) uses: the built ones ("fmi";
     cosim.build.source_hash is what decides a rebuild), the source tree ("direct": no
     file), or the SSP's ("ssp": its entries)."""
+    from cosim import systems
     from cosim.build import ensure_fmu, file_sha256, fmu_scripts, source_hash
-    instances = master.INSTANCES
-    if rover == "spatial":
-        from cosim import spatial
-        instances = spatial.INSTANCES
-    names = sorted(set(instances.values()))
+    names = sorted(set(systems.SYSTEMS[rover].instances.values()))
     if backend == "ssp":
         import zipfile
         with zipfile.ZipFile(system.path) as archive:

@@ -190,4 +190,4 @@ def run(case, handles, params, progress, max_time, record):
 
 
 #: The spatial rover's system (cosim.master.simulate's ``system``).
-SYSTEM = master.System(INSTANCES, parameters, run)
+SYSTEM = master.System(INSTANCES, parameters, run, connections)

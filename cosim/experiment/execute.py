@@ -88,13 +88,11 @@ class CaseRunner:
         section passed `plan` and failed only as runs)."""
         from fmpy import read_model_description
 
-        from cosim import master, spatial, systems
+        from cosim import master, systems
         from cosim.build import ensure_fmu
         parameters = {}
         rovers = spec.values_of("rover") or ["planar"]
-        fmus = set(master.INSTANCES.values()) if "planar" in rovers else set()
-        if "spatial" in rovers:
-            fmus |= set(spatial.INSTANCES.values())
+        fmus = {fmu for rover in rovers for fmu in systems.SYSTEMS[rover].instances.values()}
         for fmu in sorted(fmus):
             md = read_model_description(str(ensure_fmu(fmu)))
             parameters[fmu] = {v.name: v.type for v in md.modelVariables

@@ -44,7 +44,7 @@ try:
 except ModuleNotFoundError:  # Python 3.10: the same parser from PyPI (see pyproject.toml)
     import tomli as tomllib
 
-from cosim import cli, master, spatial
+from cosim import cli, master, spatial, systems
 from cosim.cli import MAX_SEED, check_speed
 from cosim.outputs.run_summary import OUTPUTS
 from cosim.outputs.time_series import TIMESERIES, check_timeseries
@@ -54,11 +54,9 @@ from cosim.runs import (RESERVED, Run, canonical, is_number, parse_mount, run_ke
 CASE_FIELDS = ("surface", "speed", "length", "seed", "step", "soil", "rover")
 #: The instances a setting may name: the planar system's, the spatial one's (cosim.spatial),
 #: and the groups ("wheels": every wheel of the run's system).
-GROUP_INSTANCES = tuple(dict.fromkeys(tuple(master.INSTANCES) + tuple(spatial.INSTANCES)
-                                      + ("wheels",)))
+GROUP_INSTANCES = tuple(dict.fromkeys([name for s in systems.SYSTEMS.values()
+                                       for name in s.instances] + ["wheels"]))
 WHEEL_INSTANCES = tuple(f"wheel{i}" for i in spatial.WHEELS)
-#: {rover: the instances of its system} (check_against_model).
-SYSTEM_INSTANCES = {"planar": master.INSTANCES, "spatial": spatial.INSTANCES}
 BACKENDS = ("fmi", "direct")
 DEFAULT_MAX_RUNS = 10_000
 TABLES = ("experiment", "fixed", "factors")
@@ -404,7 +402,7 @@ def check_against_model(spec, parameters, soils):
             continue
         _, instance, variable = kind
         for rover in rovers:
-            instances = SYSTEM_INSTANCES[rover]
+            instances = systems.SYSTEMS[rover].instances
             if instance != "wheels" and instance not in instances:
                 raise SpecError(f"{name!r}: the {rover} rover's system has no instance "
                                 f"{instance!r}; its instances are "

@@ -26,11 +26,9 @@ def column_units(columns, rover="planar"):
 
     from fmpy import read_model_description
 
+    from cosim import systems
     from cosim.build import ensure_fmu
-    from cosim.master import INSTANCES
-    instances = INSTANCES
-    if rover == "spatial":
-        from cosim.spatial import INSTANCES as instances
+    instances = systems.SYSTEMS[rover].instances
     units = {}
     for fmu in sorted(set(instances.values())):
         md = read_model_description(str(ensure_fmu(fmu)))

@@ -14,14 +14,12 @@ def check_rover_system(system):
     "spatial", cosim.spatial's); SspError unless it is one of them, instances and
     connections."""
     models = {inst: fmu.model for inst, fmu in system.components.items()}
-    known = {"planar": (master.INSTANCES, master.connections()),
-             "spatial": (spatial.INSTANCES, spatial.connections())}
-    rover = next((r for r, (instances, _) in known.items() if models == instances), None)
+    rover = next((r for r, s in systems.SYSTEMS.items() if models == s.instances), None)
     if rover is None:
         raise SspError(f"{system.path.name} is not the rover system: its components are "
                        f"{models}, the master needs {master.INSTANCES} (or the spatial "
                        f"rover's {spatial.INSTANCES})")
-    links = known[rover][1]
+    links = systems.SYSTEMS[rover].connections()
     missing = set(links) - set(system.connections)
     extra = set(system.connections) - set(links)
     if missing or extra:

@@ -9,7 +9,7 @@ from typing import NamedTuple
 
 from lxml import etree
 
-from cosim import master
+from cosim import systems
 from cosim.outputs.staging import whole_file
 from cosim.ssp.cases import DEFAULT_SET, case_parameters, nominal_stop_time
 from cosim.ssp.safe_xml import (NS, OMS_ANNOTATION, OSP_ANNOTATION, SSD_NAME, SSP_VERSION, SUPPORTED_TYPES,
@@ -244,6 +244,10 @@ def write_system(path, instances, connections, parameter_sets, default, step, st
 
 
 
+#: The SSD system's name of each rover's system.
+SYSTEM_NAMES = {"planar": "lunar_rover", "spatial": "lunar_rover_spatial"}
+
+
 def write_ssp(path, cases, default=None, fmus=None):
     """Write the rover system with one parameter set per case.
 
@@ -270,11 +274,7 @@ def write_ssp(path, cases, default=None, fmus=None):
                          f"{', '.join(sorted(rovers))}")
     rover = rovers.pop()
     # the system: the planar rover's (cosim.master) or the spatial one's (cosim.spatial)
-    system, connections, name = master.INSTANCES, master.connections(), "lunar_rover"
-    if rover == "spatial":
-        from cosim import spatial
-        system, connections, name = (spatial.INSTANCES, spatial.connections(),
-                                     "lunar_rover_spatial")
+    system, connections = systems.SYSTEMS[rover].instances, systems.SYSTEMS[rover].connections()
     if default is None:
         default = DEFAULT_SET if DEFAULT_SET in cases else next(iter(cases))
     if fmus is None:
@@ -289,4 +289,4 @@ def write_ssp(path, cases, default=None, fmus=None):
         raise ValueError(f"default parameter set {default!r} is not among {', '.join(cases)}")
     return write_system(path, instances, connections, sets, default,
                         steps.pop(), nominal_stop_time(cases[default]), descriptions,
-                        name=name)
+                        name=SYSTEM_NAMES[rover])

@@ -6,6 +6,8 @@ fields of the model's dataclasses, and the FMU class both rovers' FMUs derive fr
 (fmus/common/rover_interface.py), in rover_planar and rover_spatial through symlinks, so
 that the two rovers' FMUs read the same contract; each readme documents the values.
 """
+from operator import itemgetter
+
 from .fmi_support import DiscardStep, LunarSlave, NativeStep
 
 
@@ -113,8 +115,8 @@ class RoverSlave(LunarSlave):
     """What the rover FMUs share: ``self.rover`` (the multibody model: advance,
     get_state, set_state, compiled_step, pull_compiled, push_compiled) stepped with the
     wheel loads, a blow-up that ends the instance, its state and its compiled step.
-    Subclasses set ``self.rover``, ``self._load_getters`` (per wheel, the load values of
-    ``self._values``) and :attr:`blow_up_error` (the model's blow-up exception)."""
+    Subclasses set ``self.rover`` and :attr:`blow_up_error` (the model's blow-up
+    exception), and register their wheels' variables with :meth:`register_wheels`."""
 
     blow_up_error = ArithmeticError
 
@@ -123,7 +125,8 @@ class RoverSlave(LunarSlave):
         wheel i of ``wheel_ids`` the load inputs ``wheel[i].<key>`` of ``load_inputs``
         ((key, unit, description with {i}), LOAD_INPUTS' form); then the outputs, per
         wheel its terrain query ``query[i].x``, its state ``wheel[i].<key>`` of
-        ``wheel_outputs`` (WHEEL_OUTPUTS' form) and its motor's ``motor[i].torque``."""
+        ``wheel_outputs`` (WHEEL_OUTPUTS' form) and its motor's ``motor[i].torque``; and
+        per wheel one C-level getter of its load inputs (read every step)."""
         self.input("speed_command", SPEED_200_M_PER_H, unit="m/s", min=-1.0, max=1.0,
                    description="commanded forward speed (default 200 m/h)")
         for i in wheel_ids:
@@ -139,6 +142,8 @@ class RoverSlave(LunarSlave):
         for i in wheel_ids:
             self.output(f"motor[{i}].torque", unit="N.m",
                         description=f"drive torque on wheel {i}, mean over the last step")
+        self._load_getters = [itemgetter(*(f"wheel[{i}].{key}" for key, *_ in load_inputs))
+                              for i in wheel_ids]
 
     def advance_rover(self, t, h):
         """The rover's step from ``t`` over ``h`` [s] with the loads of the inputs; its

@@ -4,7 +4,6 @@ See readme.md (parameters, sources of the numbers, definitions of the outputs, t
 blow-up bound and why the FMU does not offer getFMUstate) and docs/architecture.md
 (the interface contract).
 """
-from operator import itemgetter
 
 from pythonfmu import Fmi2Slave  # noqa: F401  (pythonfmu looks for it)
 
@@ -59,9 +58,6 @@ class RoverPlanar(RoverSlave):
                             description=f"mount point {j}: world {text} acceleration, mean "
                                         "over the last step (rigid chassis: translation and "
                                         "pitch terms; rover_planar.mounts)")
-        # one C-level getter per wheel for its load inputs (read every step)
-        self._load_getters = [itemgetter(*(f"wheel[{i}].{key}" for key, *_ in LOAD_INPUTS))
-                              for i in WHEEL_IDS]
         # the outputs _publish sets, in its order
         self._published = [name for i in WHEEL_IDS
                            for name in ((f"query[{i}].x",)

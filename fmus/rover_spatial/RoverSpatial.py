@@ -6,7 +6,6 @@ centroid's accelerations out. Wheels 1, 2, 3 are the left side's front, middle a
 4, 5, 6 the right side's (rover_spatial.spatial_model.WHEEL_NAMES). See readme.md for
 the parameters, the definitions of the outputs and the limits.
 """
-from operator import itemgetter
 
 from pythonfmu import Fmi2Slave  # noqa: F401  (pythonfmu looks for it)
 
@@ -104,9 +103,6 @@ class RoverSpatial(RoverSlave):
                 self.output(f"mount[{j}].{axis}", unit="m/s2",
                             description=f"mount point {j}: acceleration along world {text}, "
                                         "mean over the last step (rigid chassis)")
-        self._load_getters = [itemgetter(*(f"wheel[{i}].{key}"
-                                           for key, *_ in LOAD_INPUTS + LATERAL_INPUTS))
-                              for i in WHEEL_IDS]
         self.rover = None
         self._blow_up = None
 

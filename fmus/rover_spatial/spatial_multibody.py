@@ -333,9 +333,9 @@ class SpatialRover:
             return None
         function = load_compiled(spatial_native.LIBRARY, "spatial_step", ctypes.c_int)
         timestep = spatial_native.timestep_address(self.model)
-        library = spatial_native.mujoco_library()
-        if function is None or timestep is None or library is None:
+        if function is None or timestep is None:
             return None
+        library = self._native.library
         model, data = self.model, self.data
         c = spatial_native.StepContext()
         c.core = ctypes.pointer(self._native.core)

@@ -96,7 +96,9 @@ class NativeSubsteps:
         core.torque_max, core.inertia = controller.torque_max, controller.inertia
         self._core = core
         self._core_ref = ctypes.byref(core)
-        self._keep = (model, data, library)
+        #: The libmujoco whose functions the compiled steps call.
+        self.library = library
+        self._keep = (model, data)
         self._loads = (ctypes.c_double * (WHEELS * LOAD_VALUES))()
         self._refs = (ctypes.c_double * WHEELS)()
         self._integrals = (ctypes.c_double * WHEELS)()

@@ -152,6 +152,13 @@ static void point_velocity(const double* qvel, const double* R, const double* p,
     v[2] = qvel[2] + (ox * ry - oy * rx);
 }
 
+/* SpatialRover._kinematics: the bodies' positions and velocities of qpos and qvel */
+static void kinematics(const StepContext* r) {
+    r->kinematics(r->core->model, r->core->data);
+    r->com_pos(r->core->model, r->core->data);
+    r->com_vel(r->core->model, r->core->data);
+}
+
 /* spatial_multibody.euler_angles: roll, pitch (nose up), yaw of the quaternion q */
 static void euler_angles(const double* q, double* roll, double* pitch, double* yaw) {
     double w = q[0], x = q[1], y = q[2], z = q[3];
@@ -220,9 +227,7 @@ int spatial_step(StepContext* r, const double* in, double* out, double h) {
         integral[k] = r->integral[k];
     }
     spatial_substeps(c, loads, omega_ref, integral, dt, n, sub);
-    r->kinematics(c->model, c->data);
-    r->com_pos(c->model, c->data);
-    r->com_vel(c->model, c->data);
+    kinematics(r);
     /* SpatialRover._check_bounds */
     int finite = 1;
     for (long k = 0; k < r->nq; ++k) finite = finite && isfinite(r->qpos[k]);
@@ -236,9 +241,7 @@ int spatial_step(StepContext* r, const double* in, double* out, double h) {
     }
     if (!finite || chassis > r->speed_limit || rim_max * r->radius > r->speed_limit) {
         r->set_state(c->model, c->data, r->snapshot, r->state_spec);
-        r->kinematics(c->model, c->data);
-        r->com_pos(c->model, c->data);
-        r->com_vel(c->model, c->data);
+        kinematics(r);
         return 1;
     }
     r->loop_integral = loop_integral;
