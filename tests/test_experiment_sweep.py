@@ -315,6 +315,22 @@ def test_threaded_dask_workers_are_refused(tmp_path):
     assert index_rows(tmp_path / "out") == []  # nothing was run
 
 
+def test_local_workers_without_semaphores_are_one_error(tmp_path, monkeypatch):
+    """A machine whose /dev/shm is read-only (some containers) cannot give
+    multiprocessing its locks: a PoolError naming it, not a traceback (found in the
+    session of 2026-12-24)."""
+    from cosim.experiment import execute
+
+    def read_only(*args, **kwargs):
+        raise OSError(30, "Read-only file system")
+
+    monkeypatch.setattr(execute, "ProcessPoolExecutor", read_only)
+    with pytest.raises(PoolError, match="cannot be started: .*Read-only file system.*"
+                                        "writable /dev/shm"):
+        sweep(tmp_path / "out", workers=1)
+    assert index_rows(tmp_path / "out") == []  # nothing was run
+
+
 def test_unreachable_scheduler():
     with socket.socket() as probe:  # a port that nothing listens on
         probe.bind(("127.0.0.1", 0))

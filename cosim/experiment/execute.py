@@ -251,8 +251,17 @@ class LocalPool:
         return workers
 
     def _new(self):
-        return ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("spawn"),
-                                   initializer=_worker_init, initargs=(os.getpid(),))
+        """The executor; PoolError where the machine cannot give it its semaphores
+        (multiprocessing's locks live in /dev/shm: a read-only or missing one, as in some
+        containers, fails here)."""
+        try:
+            return ProcessPoolExecutor(self.workers,
+                                       mp_context=multiprocessing.get_context("spawn"),
+                                       initializer=_worker_init, initargs=(os.getpid(),))
+        except OSError as exc:
+            raise PoolError(f"local worker processes cannot be started: {exc} (Python's "
+                            "multiprocessing needs a writable /dev/shm; or run on a Dask "
+                            "cluster with --scheduler)") from None
 
     def describe(self):
         return f"{self.workers} local worker process{'es' if self.workers > 1 else ''}"
