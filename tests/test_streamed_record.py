@@ -172,6 +172,13 @@ def test_run_refuses_a_time_series_larger_than_the_free_disk(tmp_path, monkeypat
     err = capsys.readouterr().err
     assert err.startswith("error: the run's time series (timeseries.csv) needs about")
     assert "0.000931 GiB free" in err and not (tmp_path / "out").exists()
+    assert "(--timeseries parquet, or --outputs summary)" in err
+    # asked for the Parquet file already, the advice is what is left
+    assert run_module.main(["--surface", "flat", "--length", "0.3", "--direct",
+                            "--timeseries", "parquet", "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: the run's time series (timeseries.parquet) needs about")
+    assert "write less (--outputs summary) or raise --step" in err
 
 
 def test_run_names_the_missing_parquet_library(tmp_path):

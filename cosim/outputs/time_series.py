@@ -174,10 +174,11 @@ def check_space(folder, rows, timeseries):
         place = place.parent
     free = shutil.disk_usage(place).free
     if need > free:
+        smaller = "" if timeseries == "parquet" else "--timeseries parquet, or "
         raise ValueError(f"the run's time series ({', '.join(TIMESERIES[timeseries])}) "
                          f"needs about {need / 2**30:.3g} GiB, more than the "
                          f"{free / 2**30:.3g} GiB free in {place}: write less "
-                         "(--timeseries parquet, or --outputs summary) or raise --step")
+                         f"({smaller}--outputs summary) or raise --step")
 
 
 class ParquetWriter:
