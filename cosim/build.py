@@ -379,12 +379,16 @@ def native_sources(package_dir):
 
 def build_in_place(package_dir, *flags):
     """Compile a package's C sources next to them in the source tree (with the compiler
-    flags ``flags``), where a library is missing or older than its source (for in-process
-    use: cosim.master.DirectBackend, the tests). Returns the libraries' paths."""
+    flags ``flags``), where a library is missing or older than its source or than any of
+    the package's headers, which the sources include (rover_loads.h, a symlink into
+    fmus/common: its target's time counts) (for in-process use:
+    cosim.master.DirectBackend, the tests). Returns the libraries' paths."""
     built = []
+    headers = [path.stat().st_mtime for path in Path(package_dir).glob("*.h")]
     for source in native_sources(package_dir):
         library = source.with_suffix(LIBRARY_SUFFIX)
-        if not library.exists() or library.stat().st_mtime < source.stat().st_mtime:
+        newest = max([source.stat().st_mtime, *headers])
+        if not library.exists() or library.stat().st_mtime < newest:
             temporary = library.with_name(f".{library.name}.{os.getpid()}.tmp")
             os.replace(_compile(source, temporary, *flags), library)
         built.append(library)

@@ -63,6 +63,31 @@ def test_a_damaged_fmu_is_rebuilt():
         assert validate_fmu(str(rebuilt)) == []
 
 
+def test_an_in_place_library_is_rebuilt_when_a_header_it_includes_changes(tmp_path):
+    """A package's compiled twin (the direct coupling's, the tests') follows the headers
+    its sources include, as rover_loads.h: it had been checked against its .c alone, and
+    a changed header left the in-process rover on the old C code (found 2026-12-24)."""
+    import ctypes
+    (tmp_path / "law.h").write_text("static double law(void) { return 1.0; }\n")
+    (tmp_path / "twin.c").write_text('#include "law.h"\ndouble value(void) { return law(); }\n')
+    library, = build.build_in_place(tmp_path)
+    assert ctypes.CDLL(str(library)).value is not None
+    first = library.stat().st_mtime_ns
+    (tmp_path / "law.h").write_text("static double law(void) { return 2.0; }\n")
+    later = first + 10**9
+    os.utime(tmp_path / "law.h", ns=(later, later))
+    rebuilt, = build.build_in_place(tmp_path)
+    assert rebuilt.stat().st_mtime_ns > first
+    value = ctypes.CDLL(str(rebuilt.rename(tmp_path / "twin2.so"))).value
+    value.restype = ctypes.c_double
+    assert value() == 2.0
+    # and not again while nothing changed
+    os.replace(tmp_path / "twin2.so", rebuilt)
+    os.utime(rebuilt, ns=(later + 10**9, later + 10**9))
+    build.build_in_place(tmp_path)
+    assert rebuilt.stat().st_mtime_ns == later + 10**9
+
+
 def test_all_fmus_load_and_step_together():
     instances = [FmuInstance(ensure_fmu(fmu), name) for name, fmu in INSTANCES.items()]
     try:
