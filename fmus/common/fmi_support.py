@@ -272,6 +272,9 @@ class LunarSlave(Fmi2Slave):
 
     #: Set to True in a subclass that implements get_state/set_state.
     can_handle_state = False
+    #: True in a subclass whose outputs are all sampled at the communication point
+    #: (:meth:`output`'s ``sampled``): WheelSoil.
+    sampled_outputs = False
     #: Written to the model description by pythonfmu (a class attribute is what it reads).
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=SYSTEM_STOP_TIME,
                                            step_size=SYSTEM_STEP)
@@ -339,15 +342,28 @@ class LunarSlave(Fmi2Slave):
                        description, min, max)
         self._parameters.append(name)
 
-    def input(self, name, start, unit="", description="", min=None, max=None):
-        """Register a continuous Real input."""
+    def input(self, name, start, unit="", description="", min=None, max=None,
+              sampled=False):
+        """Register a Real input: continuous, or discrete where ``sampled`` (it takes a
+        sampled output, :meth:`output`)."""
         self._register(name, start, float, Fmi2Causality.input,
-                       Fmi2Variability.continuous, unit, description, min, max)
+                       Fmi2Variability.discrete if sampled else Fmi2Variability.continuous,
+                       unit, description, min, max)
         self._inputs.append(name)
 
     def output(self, name, unit="", description="", min=None, max=None, start=0.0,
-               depends=()):
-        """Register a continuous Real output.
+               depends=(), sampled=None):
+        """Register a Real output: continuous, or discrete where ``sampled`` (None: the
+        class's :attr:`sampled_outputs`).
+
+        A sampled output is evaluated at the communication point and held to the next
+        (FMI 2.0 section 2.2.7, variability "discrete" in co-simulation: "from a real
+        sampled data system and its value is only changed at communication points"): the
+        soil load and its linearization, which the rover expands inside its step about
+        the state they were evaluated at (docs/architecture.md). A host must pass it on
+        as it is, neither interpolated, extrapolated nor corrected (PyFMI's Master then
+        leaves it out of its linear correction, its extrapolation and its error
+        estimate).
 
         ``depends`` names the inputs the output depends on directly: the model
         description lists them as its dependencies (ModelStructure), and after one of
@@ -360,8 +376,11 @@ class LunarSlave(Fmi2Slave):
             raise ValueError(f"output {name!r} depends on {unknown}, which are not inputs "
                              "registered before it")
         self._output_refs.add(len(self._names_by_ref))
+        if sampled is None:
+            sampled = self.sampled_outputs
         self._register(name, start, float, Fmi2Causality.output,
-                       Fmi2Variability.continuous, unit, description, min, max)
+                       Fmi2Variability.discrete if sampled else Fmi2Variability.continuous,
+                       unit, description, min, max)
         self.meta[name]["depends"] = tuple(depends)
         self._feedthrough = self._feedthrough or bool(depends)
         self._outputs.append(name)
