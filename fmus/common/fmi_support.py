@@ -63,6 +63,9 @@ ENABLED, DIRTY, STALE, NATIVE, AHEAD = range(5)
 #: What the shim may do with a value reference (status_shim.c: KIND_*): read it; set it
 #: (an input); setting it makes the outputs stale (an input of a model with feedthrough).
 KIND_READ, KIND_WRITE, KIND_FEED = 1, 2, 4
+#: ... and it is a continuous input, whose time derivative fmi2SetRealInputDerivatives
+#: may give (status_shim.c: the input at the end of the step, canInterpolateInputs).
+KIND_SLOPE = 8
 #: The environment variable that turns the fast Real access off when it is "0" (every
 #: fmi2GetReal and fmi2SetReal then goes through pythonfmu into Python, as without it).
 FAST_SWITCH = "LUNAR_FMU_FAST_ACCESS"
@@ -284,6 +287,7 @@ class LunarSlave(Fmi2Slave):
         self._values = {}
         self.meta = {}
         self._names_by_ref = []  # value reference -> name
+        self._continuous_inputs = set()  # value references of the continuous inputs
         self._names_cache = {}  # (kind, value references) -> (names, reader)
         self._real_refs = set()
         self._int_refs = set()
@@ -350,6 +354,8 @@ class LunarSlave(Fmi2Slave):
                        Fmi2Variability.discrete if sampled else Fmi2Variability.continuous,
                        unit, description, min, max)
         self._inputs.append(name)
+        if not sampled:
+            self._continuous_inputs.add(len(self._names_by_ref) - 1)
 
     def output(self, name, unit="", description="", min=None, max=None, start=0.0,
                depends=(), sampled=None):
@@ -488,8 +494,9 @@ class LunarSlave(Fmi2Slave):
         """What the shim may do with each value reference (KIND_* bits), as bytes;
         ``inputs``: the inputs' value references."""
         written = KIND_READ | KIND_WRITE | (KIND_FEED if self._feedthrough else 0)
-        return bytes(0 if ref not in self._real_refs else written if ref in inputs
-                     else KIND_READ for ref in range(len(self._names_by_ref)))
+        return bytes(0 if ref not in self._real_refs
+                     else written | (KIND_SLOPE if ref in self._continuous_inputs else 0)
+                     if ref in inputs else KIND_READ for ref in range(len(self._names_by_ref)))
 
     def _attach(self):
         """Attach a mirror of the Real variables to this instance in the shim (once per
