@@ -679,9 +679,10 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
  * fmi2SetRealInputDerivatives (canInterpolateInputs): the first time derivatives of
  * continuous inputs (KIND_SLOPE) over the next step. The models are sampled-data: a step
  * advances the state from the inputs at its start, and the outputs after it are those
- * of the inputs at its end, so at the end of a step that was done (fmi2OK or fmi2Warning) each input
- * with a derivative d is set to its value + d h, as fmi2SetReal sets it, and the
- * derivatives are cleared (every step, done or not: a host gives them anew for each).
+ * of the inputs at its end, so at the end of a step that was done (fmi2OK or
+ * fmi2Warning) each input with a derivative d is set to its value + d h, as fmi2SetReal
+ * sets it, and the derivatives are cleared (every step, done or not: a host gives them
+ * anew for each).
  * Order 1 only (maxOutputDerivativeOrder 0: no host should ask for more); a reference
  * that is not a continuous input, an order other than 1 or a value that is not finite is
  * an fmi2Error naming it, and nothing of the call is kept. In step mode only (the fast
@@ -796,7 +797,9 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
     if (status == fmi2OK) s->lastSuccessfulTime = currentCommunicationPoint + communicationStepSize;
     else if (status == fmi2Discard) s->lastSuccessfulTime = currentCommunicationPoint;
     status = finish(s, status);
-    return f && f->any ? applySlopes(c, f, status, communicationStepSize) : status;
+    /* the view as it is now (the step may have disabled it; the derivatives go anyway) */
+    return s->fast && s->fast->any ? applySlopes(c, s->fast, status, communicationStepSize)
+                                   : status;
 }
 
 fmi2Status fmi2CancelStep(fmi2Component c) {
