@@ -428,10 +428,6 @@ def complete_model_description(xml_bytes, meta, guid):
     # (fmi_support.LunarSlave.directional_derivative; tests/test_directional.py holds it
     # against differences through fmpy)
     cs.set("providesDirectionalDerivative", "true")
-    # fmi2SetRealInputDerivatives: the status shim sets each continuous input with a
-    # derivative to its value at the end of the step, where the outputs are evaluated
-    # (tests/test_input_derivatives.py)
-    cs.set("canInterpolateInputs", "true")
     units = set()
     outputs = []
     index_of = {}

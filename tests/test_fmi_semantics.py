@@ -238,35 +238,6 @@ def test_no_execution_tool_is_needed(name):
     assert md.coSimulation.needsExecutionTool is False
 
 
-@pytest.mark.parametrize("rover", ["planar", "spatial"])
-def test_the_sampled_soil_load_is_discrete_end_to_end(rover):
-    """WheelSoil's outputs are the soil model at the communication point, held to the
-    next: variability "discrete" (FMI 2.0 section 2.2.7), as are the inputs they feed
-    (the rover's loads, the wheel behind's lead.*); the states and the terrain stay
-    continuous. A connection never joins a discrete output to a continuous input or the
-    reverse, so a host that corrects, extrapolates or error-controls its continuous
-    connections (PyFMI's Master) leaves the load and its expansion point as they were
-    evaluated (issue 26)."""
-    from cosim.systems import SYSTEMS
-    system = SYSTEMS[rover]
-    variability = {}
-    for instance, model in system.instances.items():
-        md = read_model_description(str(ensure_fmu(model)))
-        variability[instance] = {v.name: v.variability for v in md.modelVariables}
-    links = system.connections()
-    assert links
-    kinds = set()
-    for source, output, target, variable in links:
-        kinds.add((source.startswith("wheel"), variability[source][output]))
-        assert variability[source][output] == variability[target][variable], \
-            (source, output, target, variable)
-    # every wheel output connected is discrete, every other one continuous
-    assert kinds == {(True, "discrete"), (False, "continuous")}
-    wheel = variability["wheel1"]
-    assert wheel["wheel.z"] == wheel["ground.height"] == "continuous"
-    assert wheel["lead.sinkage"] == "discrete"
-
-
 def test_a_state_got_again_into_the_same_pointer_is_the_new_state_and_leaks_nothing(fmu):
     """FMI 2.0's fmi2GetFMUstate with *state not NULL (a state it returned before, as
     PyFMI's error-controlled master passes it in every step): the call gives the state

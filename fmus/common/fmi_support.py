@@ -63,9 +63,6 @@ ENABLED, DIRTY, STALE, NATIVE, AHEAD = range(5)
 #: What the shim may do with a value reference (status_shim.c: KIND_*): read it; set it
 #: (an input); setting it makes the outputs stale (an input of a model with feedthrough).
 KIND_READ, KIND_WRITE, KIND_FEED = 1, 2, 4
-#: ... and it is a continuous input, whose time derivative fmi2SetRealInputDerivatives
-#: may give (status_shim.c: the input at the end of the step, canInterpolateInputs).
-KIND_SLOPE = 8
 #: The environment variable that turns the fast Real access off when it is "0" (every
 #: fmi2GetReal and fmi2SetReal then goes through pythonfmu into Python, as without it).
 FAST_SWITCH = "LUNAR_FMU_FAST_ACCESS"
@@ -275,9 +272,6 @@ class LunarSlave(Fmi2Slave):
 
     #: Set to True in a subclass that implements get_state/set_state.
     can_handle_state = False
-    #: True in a subclass whose outputs are all sampled at the communication point
-    #: (:meth:`output`'s ``sampled``): WheelSoil.
-    sampled_outputs = False
     #: Written to the model description by pythonfmu (a class attribute is what it reads).
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=SYSTEM_STOP_TIME,
                                            step_size=SYSTEM_STEP)
@@ -287,7 +281,6 @@ class LunarSlave(Fmi2Slave):
         self._values = {}
         self.meta = {}
         self._names_by_ref = []  # value reference -> name
-        self._continuous_inputs = set()  # value references of the continuous inputs
         self._names_cache = {}  # (kind, value references) -> (names, reader)
         self._real_refs = set()
         self._int_refs = set()
@@ -346,30 +339,15 @@ class LunarSlave(Fmi2Slave):
                        description, min, max)
         self._parameters.append(name)
 
-    def input(self, name, start, unit="", description="", min=None, max=None,
-              sampled=False):
-        """Register a Real input: continuous, or discrete where ``sampled`` (it takes a
-        sampled output, :meth:`output`)."""
+    def input(self, name, start, unit="", description="", min=None, max=None):
+        """Register a continuous Real input."""
         self._register(name, start, float, Fmi2Causality.input,
-                       Fmi2Variability.discrete if sampled else Fmi2Variability.continuous,
-                       unit, description, min, max)
+                       Fmi2Variability.continuous, unit, description, min, max)
         self._inputs.append(name)
-        if not sampled:
-            self._continuous_inputs.add(len(self._names_by_ref) - 1)
 
     def output(self, name, unit="", description="", min=None, max=None, start=0.0,
-               depends=(), sampled=None):
-        """Register a Real output: continuous, or discrete where ``sampled`` (None: the
-        class's :attr:`sampled_outputs`).
-
-        A sampled output is evaluated at the communication point and held to the next
-        (FMI 2.0 section 2.2.7, variability "discrete" in co-simulation: "from a real
-        sampled data system and its value is only changed at communication points"): the
-        soil load and its linearization, which the rover expands inside its step about
-        the state they were evaluated at (docs/architecture.md). A host must pass it on
-        as it is, neither interpolated, extrapolated nor corrected (PyFMI's Master then
-        leaves it out of its linear correction, its extrapolation and its error
-        estimate).
+               depends=()):
+        """Register a continuous Real output.
 
         ``depends`` names the inputs the output depends on directly: the model
         description lists them as its dependencies (ModelStructure), and after one of
@@ -382,11 +360,8 @@ class LunarSlave(Fmi2Slave):
             raise ValueError(f"output {name!r} depends on {unknown}, which are not inputs "
                              "registered before it")
         self._output_refs.add(len(self._names_by_ref))
-        if sampled is None:
-            sampled = self.sampled_outputs
         self._register(name, start, float, Fmi2Causality.output,
-                       Fmi2Variability.discrete if sampled else Fmi2Variability.continuous,
-                       unit, description, min, max)
+                       Fmi2Variability.continuous, unit, description, min, max)
         self.meta[name]["depends"] = tuple(depends)
         self._feedthrough = self._feedthrough or bool(depends)
         self._outputs.append(name)
@@ -494,9 +469,8 @@ class LunarSlave(Fmi2Slave):
         """What the shim may do with each value reference (KIND_* bits), as bytes;
         ``inputs``: the inputs' value references."""
         written = KIND_READ | KIND_WRITE | (KIND_FEED if self._feedthrough else 0)
-        return bytes(0 if ref not in self._real_refs
-                     else written | (KIND_SLOPE if ref in self._continuous_inputs else 0)
-                     if ref in inputs else KIND_READ for ref in range(len(self._names_by_ref)))
+        return bytes(0 if ref not in self._real_refs else written if ref in inputs
+                     else KIND_READ for ref in range(len(self._names_by_ref)))
 
     def _attach(self):
         """Attach a mirror of the Real variables to this instance in the shim (once per

@@ -123,8 +123,7 @@ class RoverSlave(LunarSlave):
     def register_wheels(self, wheel_ids, load_inputs, wheel_outputs):
         """The FMU variables of the drive and the wheels: the input speed_command; per
         wheel i of ``wheel_ids`` the load inputs ``wheel[i].<key>`` of ``load_inputs``
-        ((key, unit, description with {i}), LOAD_INPUTS' form; discrete: they take
-        WheelSoil's sampled outputs); then the outputs, per
+        ((key, unit, description with {i}), LOAD_INPUTS' form); then the outputs, per
         wheel its terrain query ``query[i].x``, its state ``wheel[i].<key>`` of
         ``wheel_outputs`` (WHEEL_OUTPUTS' form) and its motor's ``motor[i].torque``; and
         per wheel one C-level getter of its load inputs (read every step)."""
@@ -132,9 +131,8 @@ class RoverSlave(LunarSlave):
                    description="commanded forward speed (default 200 m/h)")
         for i in wheel_ids:
             for key, unit, text in load_inputs:
-                # WheelSoil's sampled outputs (LunarSlave.output): discrete
                 self.input(f"wheel[{i}].{key}", LOAD_STARTS.get(key, 0.0), unit=unit,
-                           description=text.format(i=i), sampled=True)
+                           description=text.format(i=i))
         for i in wheel_ids:
             self.output(f"query[{i}].x", unit="m",
                         description=f"terrain query abscissa of wheel {i}: its centre x")

@@ -164,7 +164,7 @@ typedef struct {
  * LUNAR_FMU_FAST_ACCESS=0 in the environment the model does not attach.
  */
 enum { FAST_ENABLED, FAST_DIRTY, FAST_STALE, FAST_NATIVE, FAST_AHEAD, FAST_FLAGS };
-enum { KIND_READ = 1, KIND_WRITE = 2, KIND_FEED = 4, KIND_SLOPE = 8 };
+enum { KIND_READ = 1, KIND_WRITE = 2, KIND_FEED = 4 };
 
 /* A model's compiled step: results from the inputs over a step of h, 0 when done (see
  * "Compiled step"). */
@@ -186,9 +186,6 @@ typedef struct {
 typedef struct {
     size_t n;
     double* values;
-    double* slopes;      /* the inputs' time derivatives for the next step (see
-                          * fmi2SetRealInputDerivatives); any: one is set */
-    int any;
     unsigned char* kinds;
     int flags[FAST_FLAGS];
     void* step;  /* the model's do_step function (a borrowed PyObject*) */
@@ -222,7 +219,6 @@ static void freeFast(Fast* f) {
     if (!f) return;
     freeNative(&f->native);
     free(f->values);
-    free(f->slopes);
     free(f->kinds);
     free(f);
 }
@@ -675,69 +671,12 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
                                            dvUnknown));
 }
 
-/*
- * fmi2SetRealInputDerivatives (canInterpolateInputs): the first time derivatives of
- * continuous inputs (KIND_SLOPE) over the next step. The models are sampled-data: a step
- * advances the state from the inputs at its start, and the outputs after it are those
- * of the inputs at its end, so at the end of a step that was done (fmi2OK or
- * fmi2Warning) each input with a derivative d is set to its value + d h, as fmi2SetReal
- * sets it, and the derivatives are cleared (every step, done or not: a host gives them
- * anew for each).
- * Order 1 only (maxOutputDerivativeOrder 0: no host should ask for more); a reference
- * that is not a continuous input, an order other than 1 or a value that is not finite is
- * an fmi2Error naming it, and nothing of the call is kept. In step mode only (the fast
- * view): before, an fmi2Error that says so.
- */
 fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                                        const fmi2Integer order[], const fmi2Real value[]) {
-    Fast* f = fastView(c);
+    (void)vr; (void)nvr; (void)order; (void)value;
     BEGIN(c)
-    if (!f) {
-        hostLog(s, fmi2Error, "logStatusError", "fmi2SetRealInputDerivatives is available "
-                "in step mode (after fmi2ExitInitializationMode)");
-        return fmi2Error;
-    }
-    if (nvr && (!vr || !order || !value)) {
-        hostLog(s, fmi2Error, "logStatusError",
-                "fmi2SetRealInputDerivatives: a value reference, order or value array is NULL");
-        return fmi2Error;
-    }
-    for (size_t i = 0; i < nvr; ++i) {
-        char text[160];
-        const char* why = vr[i] >= f->n || !(f->kinds[vr[i]] & KIND_SLOPE)
-            ? "is not a continuous input" : order[i] != 1 ? "has an order other than 1"
-            : !isfinite(value[i]) ? "has a derivative that is not finite" : NULL;
-        if (why) {
-            snprintf(text, sizeof text, "fmi2SetRealInputDerivatives: value reference %u %s "
-                     "(order %d, value %g): only first derivatives of continuous inputs",
-                     (unsigned)vr[i], why, (int)order[i], (double)value[i]);
-            hostLog(s, fmi2Error, "logStatusError", text);
-            return fmi2Error;
-        }
-    }
-    for (size_t i = 0; i < nvr; ++i) {
-        f->slopes[vr[i]] = value[i];
-        f->any = 1;
-    }
-    return fmi2OK;
-}
-
-/* The inputs at the end of a step of h that was done, from their derivatives (see
- * fmi2SetRealInputDerivatives); the derivatives cleared. */
-static fmi2Status applySlopes(fmi2Component c, Fast* f, fmi2Status status, fmi2Real h) {
-    fmi2Status worst = status;
-    for (size_t r = 0; r < f->n; ++r) {
-        double d = f->slopes[r];
-        if (d == 0.0) continue;
-        f->slopes[r] = 0.0;
-        if (status > fmi2Warning) continue;
-        fmi2ValueReference ref = (fmi2ValueReference)r;
-        fmi2Real end = f->values[r] + d * h;
-        fmi2Status set = fmi2SetReal(c, &ref, 1, &end);
-        if (set > worst) worst = set;
-    }
-    f->any = 0;
-    return worst;
+    hostLog(s, fmi2Error, "logStatusError", "fmi2SetRealInputDerivatives is not supported");
+    return fmi2Error;
 }
 
 fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[],
@@ -796,10 +735,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
                       noSetFMUStatePriorToCurrentPoint);
     if (status == fmi2OK) s->lastSuccessfulTime = currentCommunicationPoint + communicationStepSize;
     else if (status == fmi2Discard) s->lastSuccessfulTime = currentCommunicationPoint;
-    status = finish(s, status);
-    /* the view as it is now (the step may have disabled it; the derivatives go anyway) */
-    return s->fast && s->fast->any ? applySlopes(c, s->fast, status, communicationStepSize)
-                                   : status;
+    return finish(s, status);
 }
 
 fmi2Status fmi2CancelStep(fmi2Component c) {
@@ -870,10 +806,9 @@ SHIM_EXPORT int lunarFastAttach(size_t n, const unsigned char* kinds, void* step
     if (f) {
         f->n = n;
         f->values = (double*)calloc(n ? n : 1, sizeof(double));
-        f->slopes = (double*)calloc(n ? n : 1, sizeof(double));
         f->kinds = (unsigned char*)malloc(n ? n : 1);
     }
-    if (!f || !f->values || !f->slopes || !f->kinds) {
+    if (!f || !f->values || !f->kinds) {
         freeFast(f);
         return 0;
     }

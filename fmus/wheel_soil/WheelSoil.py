@@ -187,11 +187,6 @@ class WheelSoil(LunarSlave):
                    "thrust, Bekker sinkage and resistances, Janosi slip, a soil that "
                    "remembers (one wheel)")
     can_handle_state = True  # the model is rebuilt from the parameters
-    #: Every output is the soil model evaluated at the communication point, from the
-    #: inputs there, and held to the next: variability "discrete" (a sampled-data
-    #: element; LunarSlave.output). The rover expands the load about the state it was
-    #: evaluated at; a host passes it on unchanged.
-    sampled_outputs = True
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -245,9 +240,7 @@ class WheelSoil(LunarSlave):
                        description="speed below which slip and rolling resistance are "
                                    "regularised (> 0)")
         for name, start, unit, description in INPUTS + LEAD + (LATERAL_INPUT,):
-            # the wheel ahead's track.* are sampled outputs
-            self.input(name, start, unit=unit, description=description,
-                       sampled=(name, start, unit, description) in LEAD)
+            self.input(name, start, unit=unit, description=description)
         for name, _, unit, description in OUTPUTS:
             self.output(name, unit=unit, description=description,
                         depends=MODEL_INPUTS + ("wheel.x",))
