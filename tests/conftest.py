@@ -1,6 +1,10 @@
-"""Test setup: the source tree is importable without installation."""
+"""Test setup: the source tree is importable without installation; the processes the
+tests start keep their temporary files in the session's folder."""
+import os
 import sys
 from pathlib import Path
+
+import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 for path in (ROOT / "fmus", ROOT):
@@ -15,3 +19,19 @@ for _script in fmu_scripts().values():
     build_in_place(_script.parent)
 build_master()
 
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _temporary_folder_of_the_session(tmp_path_factory):
+    """TMPDIR of the processes the tests start: a folder of the session's basetemp,
+    which pytest removes with its old basetemps. Ecos (ecospy and its ecos program)
+    unpacks each SSP it opens into TMPDIR/ecos_ssp_<uuid> and never removes it: 1.9 MB
+    an archive, some 60 MB a run of the suite left in /tmp."""
+    folder = tmp_path_factory.mktemp("tmpdir")
+    saved = os.environ.get("TMPDIR")
+    os.environ["TMPDIR"] = str(folder)
+    yield folder
+    if saved is None:
+        del os.environ["TMPDIR"]
+    else:
+        os.environ["TMPDIR"] = saved

@@ -295,7 +295,8 @@ def ecos_command(tmp_path):
 def run_ecos_cli(exe, ssp_path, cwd, extra_env=None):
     cmd = [str(exe), "simulate", "--path", str(ssp_path), "--stepSize", repr(STEP),
            "--stopTime", repr(STOP), "--parameterSet", COMPARED, "--logLevel", "debug"]
-    env = {**BARE_ENV, **(extra_env or {})}
+    # TMPDIR: where ecos unpacks the archive (and leaves it), the test's folder
+    env = {**BARE_ENV, "TMPDIR": str(cwd), **(extra_env or {})}
     folder = tbb_library_dir()  # the engine's own runtime, not Python's
     if folder is not None:
         env["LD_LIBRARY_PATH"] = str(folder)
