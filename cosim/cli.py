@@ -121,12 +121,16 @@ def folder(text):
     return Path(text)
 
 
-def writable_folder(path):
+def writable_folder(path, of=None):
     """Create ``path`` (with its parents) and check that files can be written in it;
-    returns it. ValueError (one line, naming the folder and why) otherwise."""
+    returns it. ValueError (one line, naming the folder and why) otherwise; with ``of``,
+    the output folder whose parent ``path`` is (a run writes its folder beside it and
+    renames it), the message names that folder first."""
     path = Path(path)
+    what = (f"output folder {str(of)!r} cannot be written: its parent folder" if of is not None
+            else "output folder")
     if path.exists() and not path.is_dir():
-        raise ValueError(f"output folder {str(path)!r} is not writable: it is a file, not a "
+        raise ValueError(f"{what} {str(path)!r} is not writable: it is a file, not a "
                          "folder")
     try:
         path.mkdir(parents=True, exist_ok=True)
@@ -135,7 +139,7 @@ def writable_folder(path):
         with tempfile.NamedTemporaryFile(dir=path, prefix=".write-test-"):
             pass
     except OSError as exc:
-        raise ValueError(f"output folder {str(path)!r} is not writable: "
+        raise ValueError(f"{what} {str(path)!r} is not writable: "
                          f"{exc.strerror or exc}") from None
     return path
 

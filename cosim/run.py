@@ -285,7 +285,7 @@ def _main(argv):
             test_level = read_test_level(args.test_level)
         folder = args.out if args.out is not None else default_folder(case, backend, system)
         run_summary.check_run_folder(folder)
-        cli.writable_folder(folder.parent)
+        cli.writable_folder(folder.parent, of=folder)
         check_space(folder.parent, master.nominal_rows(case), timeseries)
     except ValueError as exc:
         return error(exc, 2)

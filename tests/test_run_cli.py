@@ -103,6 +103,10 @@ def test_unwritable_output_folder_exits_2(tmp_path):
     proc = run("--out", str(blocker / "sub"))
     assert proc.returncode == 2
     assert "is not writable" in proc.stderr and "Traceback" not in proc.stderr
+    # the run writes its folder beside it: the folder named, then its parent
+    assert proc.stderr.strip() == (
+        f"error: output folder '{blocker / 'sub'}' cannot be written: its parent folder "
+        f"'{blocker}' is not writable: it is a file, not a folder")
 
 
 def test_the_folder_check_leaves_another_commands_probe_alone(tmp_path):
