@@ -43,7 +43,7 @@ def test_artifacts_follow_the_cross_check_rules(model):
     outputs = {v.name for v in md.modelVariables if v.causality == "output"}
     opts = read_ref_opt_file(files["ref.opt"])
     assert (opts["StartTime"], opts["StopTime"], opts["StepSize"]) == (
-        crosscheck.START_TIME, crosscheck.STOP_TIME, crosscheck.STEP_SIZE)
+        crosscheck.START_TIME, crosscheck.stop_time_of(model), crosscheck.STEP_SIZE)
     assert opts["RelTol"] == crosscheck.REL_TOL
     for kind in ("in.csv", "ref.csv"):
         text = files[kind].read_text()
@@ -56,7 +56,15 @@ def test_artifacts_follow_the_cross_check_rules(model):
         assert all(np.all(np.isfinite(data[n])) for n in data.dtype.names)
     assert list(read_csv(files["in.csv"]).dtype.names[1:]) == inputs
     names = read_csv(files["ref.csv"]).dtype.names[1:]
-    assert set(names) == set(crosscheck.MODELS[model][1]) <= outputs and len(names) <= 10
+    assert set(names) == set(crosscheck.MODELS[model][2]) <= outputs and len(names) <= 10
+
+
+def test_every_fmu_has_its_artifacts():
+    """Each FMU's folder holds its reference results (as the Modelica Reference-FMUs)."""
+    from cosim.build import fmu_scripts
+    assert set(crosscheck.MODELS) == set(fmu_scripts())
+    for model in crosscheck.MODELS:
+        assert all(path.is_file() for path in artifacts(model).values()), model
 
 
 @pytest.mark.parametrize("model", crosscheck.MODELS)
@@ -91,3 +99,15 @@ def test_the_replays_reproduce_the_coupled_run(replays):
         coupled = run[f"wheel1.{name}"]
         steps = min(len(coupled), len(wheel) - 1)
         assert np.allclose(wheel[name][1:steps + 1], coupled[:steps], rtol=1e-9, atol=1e-12), name
+
+
+def test_the_spatial_replay_reproduces_the_coupled_spatial_run(replays):
+    """RoverSpatial's inputs were recorded from RECORDED_SPATIAL on the spatial system
+    (cosim.spatial): its standalone replay gives the coupled run's rover outputs."""
+    from cosim import systems
+    run = systems.simulate(crosscheck.RECORDED_SPATIAL,
+                           max_time=crosscheck.stop_time_of("RoverSpatial"))
+    rover, _, _ = replays["RoverSpatial"]
+    for name in rover.dtype.names[1:]:
+        coupled = run[f"rover.{name}"][:len(rover)]
+        assert np.allclose(rover[name][:len(coupled)], coupled, rtol=1e-9, atol=1e-10), name

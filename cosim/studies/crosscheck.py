@@ -9,8 +9,9 @@ version 4.1, section 9.1.4 and appendix B):
 - ``<Model>_ref.opt``: StartTime, StopTime, StepSize, RelTol.
 
 The inputs are those the FMU received in one coupled run of the whole system
-(``RECORDED_CASE``, recorded at every doStep by wrapping the master's instances),
-so each FMU is exercised with realistic, mutually consistent signals. The reference is
+(``RECORDED_CASE``; RoverSpatial's, of the spatial system: ``RECORDED_SPATIAL``;
+recorded at every doStep by wrapping the master's instances), so each FMU is exercised
+with realistic, mutually consistent signals. The reference is
 what ``fmpy.simulate_fmu`` computes with those inputs and the FMU's default parameters
 (the rules have no parameter file; every input is applied at the start of each
 communication step, linearly interpolated between the rows of ``_in.csv``, which are
@@ -25,11 +26,14 @@ from pathlib import Path
 
 import numpy as np
 
-from cosim import master
+from cosim import master, systems
 from cosim.build import ensure_fmu, fmu_scripts
 
 START_TIME = 0.0
 STOP_TIME = 1.25   # s: 500 communication points, as many as 5 s at 10 ms made
+#: Shorter stop times where the inputs of 1.25 s pass the 1 MB the rules allow a file:
+#: RoverSpatial's 169 inputs (1.5 MB at 1.25 s).
+STOP_TIMES = {"RoverSpatial": 0.75}
 STEP_SIZE = master.DEFAULT_STEP  # s, the master's default communication step
 REL_TOL = 1e-4     # of the signal's range, for comparing a replay with the reference
 
@@ -38,15 +42,27 @@ REL_TOL = 1e-4     # of the signal's range, for comparing a replay with the refe
 RECORDED_CASE = master.Case(surface="rough_mare", speed=200.0, length=1.0, seed=1,
                             step=STEP_SIZE)
 
-#: {FMU name: (instance whose inputs are recorded, reference outputs)}.
+#: The spatial system's run whose rover inputs become RoverSpatial_in.csv: the same
+#: case with both sides of the rover.
+RECORDED_SPATIAL = master.Case(surface="rough_mare", speed=200.0, length=1.0, seed=1,
+                               step=STEP_SIZE, rover="spatial")
+
+#: {FMU name: (the case recorded, instance whose inputs are recorded, reference outputs)}.
 MODELS = {
-    "TerrainProfile": ("terrain", tuple(f"height[{i}]" for i in master.WHEELS)
+    "TerrainProfile": (RECORDED_CASE, "terrain",
+                       tuple(f"height[{i}]" for i in master.WHEELS)
                        + tuple(f"slope[{i}]" for i in master.WHEELS) + ("rms",)),
-    "WheelSoil": ("wheel1", ("force.x", "force.z", "torque", "stiffness", "damping",
-                             "sinkage", "slip", "normal_force", "thrust", "drawbar_pull")),
-    "RoverPlanar": ("rover", ("chassis.x", "chassis.z", "chassis.vx", "chassis.pitch",
-                              "chassis.az", "rocker.angle", "bogie.angle",
-                              "wheel[1].z", "wheel[2].z", "wheel[3].z")),
+    "WheelSoil": (RECORDED_CASE, "wheel1",
+                  ("force.x", "force.z", "torque", "stiffness", "damping", "sinkage", "slip",
+                   "normal_force", "thrust", "drawbar_pull")),
+    "RoverPlanar": (RECORDED_CASE, "rover",
+                    ("chassis.x", "chassis.z", "chassis.vx", "chassis.pitch", "chassis.az",
+                     "rocker.angle", "bogie.angle", "wheel[1].z", "wheel[2].z",
+                     "wheel[3].z")),
+    "RoverSpatial": (RECORDED_SPATIAL, "rover",
+                     ("chassis.x", "chassis.y", "chassis.z", "chassis.vx", "chassis.roll",
+                      "chassis.pitch", "chassis.yaw", "chassis.az", "rocker.left",
+                      "rocker.right")),
 }
 
 
@@ -104,9 +120,10 @@ class _RecordingBackend:
 
 
 def record_inputs(case=RECORDED_CASE, stop_time=STOP_TIME):
-    """{instance: [(t, {input: value})]} of one coupled run of ``case`` up to ``stop_time``."""
+    """{instance: [(t, {input: value})]} of one coupled run of ``case`` (on the system
+    of its rover) up to ``stop_time``."""
     backend = _RecordingBackend(master.FmiBackend())
-    master.simulate(case, backend, max_time=stop_time)
+    systems.simulate(case, backend, max_time=stop_time)
     return {name: handle.rows for name, handle in backend.handles.items()}
 
 
@@ -139,6 +156,11 @@ def write_options(path, stop_time=STOP_TIME):
                           f"StepSize, {STEP_SIZE!r}\nRelTol, {REL_TOL!r}\n")
 
 
+def stop_time_of(model):
+    """The stop time of a model's artifacts [s]: STOP_TIMES', else STOP_TIME."""
+    return STOP_TIMES.get(model, STOP_TIME)
+
+
 def reference_folder(model):
     """fmus/<package>/reference of an FMU."""
     return fmu_scripts()[model].parent / "reference"
@@ -149,19 +171,23 @@ def generate(models=tuple(MODELS)):
     from fmpy import read_model_description
     from fmpy.util import write_csv
 
-    recorded = record_inputs()
+    recorded = {}   # {rover: the recorded run of its case}
     written = {}
     for model in models:
-        instance, outputs = MODELS[model]
+        case, instance, outputs = MODELS[model]
+        if case.rover not in recorded:
+            recorded[case.rover] = record_inputs(case)
         fmu = ensure_fmu(model)
-        inputs = input_table(read_model_description(str(fmu)), recorded[instance], STOP_TIME)
-        result = reference_run(fmu, inputs, outputs)
+        stop = stop_time_of(model)
+        inputs = input_table(read_model_description(str(fmu)),
+                             recorded[case.rover][instance], stop)
+        result = reference_run(fmu, inputs, outputs, stop)
         folder = reference_folder(model)
         folder.mkdir(exist_ok=True)
         paths = [folder / f"{model}_{suffix}" for suffix in ("in.csv", "ref.csv", "ref.opt")]
         write_csv(paths[0], inputs)
         write_csv(paths[1], result)
-        write_options(paths[2])
+        write_options(paths[2], stop)
         for path in paths[:2]:
             if path.stat().st_size > 1_000_000:
                 raise RuntimeError(f"{path} is larger than the 1 MB the cross-check rules allow")
