@@ -11,6 +11,7 @@ import os
 import signal
 import sys
 import tempfile
+import threading
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -181,9 +182,38 @@ class CommandInterrupted(KeyboardInterrupt):
     the exit status to the command."""
 
 
+#: Delay before an interrupt that arrived inside an import is sent again [s].
+IMPORT_RETRY = 0.05
+
+
+def inside_import(frame):
+    """Whether ``frame`` (a signal handler's) runs inside an import: importlib's frozen
+    bootstrap is on its stack, as below the Python code a compiled module runs while it
+    initializes."""
+    while frame is not None:
+        if frame.f_code.co_filename.startswith("<frozen importlib."):
+            return True
+        frame = frame.f_back
+    return False
+
+
+def interrupt_after_import(signum, frame):
+    """True, and the signal sent again in IMPORT_RETRY, when it arrived inside an import
+    (:func:`inside_import`): an exception raised there can leave a compiled module half
+    initialized, and CPython then aborts at exit (seen in CI: SIGTERM while matplotlib's
+    ft2font, a pybind11 module, made its enums: "ImportError: initialization failed",
+    then "Fatal Python error: PyThreadState_Get", status -6). False otherwise."""
+    if not inside_import(frame):
+        return False
+    threading.Timer(IMPORT_RETRY, os.kill, (os.getpid(), signum)).start()
+    return True
+
+
 def raise_interrupt(signum, frame):
-    """Signal handler: raise :class:`CommandInterrupted` where the command is."""
-    raise CommandInterrupted
+    """Signal handler: raise :class:`CommandInterrupted` where the command is, once out
+    of any import (:func:`interrupt_after_import`)."""
+    if not interrupt_after_import(signum, frame):
+        raise CommandInterrupted
 
 
 def quiet_interrupts(on_exit=None):
@@ -198,6 +228,7 @@ def quiet_interrupts(on_exit=None):
     def handler(signum, frame):
         if _RAISING:
             raise_interrupt(signum, frame)
+            return  # inside an import: sent again after it
         print("interrupted before the command began: nothing was written", file=sys.stderr)
         if on_exit is not None:
             on_exit()
@@ -241,7 +272,7 @@ class InterruptFlag:
 
     def _handler(self, signum, frame):
         self.caught = True
-        if not self._defer:
+        if not self._defer and not interrupt_after_import(signum, frame):
             raise Interrupted
 
     @contextmanager

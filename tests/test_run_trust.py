@@ -518,6 +518,37 @@ def test_a_caught_interrupt_leaves_the_exit_status_to_the_command(signum, tmp_pa
     assert "interrupted" in proc.stderr.splitlines()[-1]
 
 
+@pytest.mark.parametrize("signum", ["SIGINT", "SIGTERM"])
+def test_an_interrupt_inside_an_import_waits_for_the_import(signum, tmp_path):
+    """A fresh clone's suite: SIGTERM reached `python -m cosim.terrain` while matplotlib's
+    ft2font (a compiled module) initialized; the interrupt raised there left it half
+    made, and CPython aborted at exit (status -6, "Fatal Python error"). The interrupt
+    is now raised once the import is done: here a module that signals its own process
+    while it imports is imported whole, and the command still ends with 130."""
+    (tmp_path / "signals_while_imported.py").write_text(
+        "import os, signal, time\n"
+        f"os.kill(os.getpid(), signal.{signum})\n"
+        "time.sleep(0.3)\n"
+        "done = True\n")
+    (tmp_path / "imports_it.py").write_text(
+        "import sys, time\n"
+        "from cosim import cli\n"
+        "cli.quiet_interrupts()\n"
+        "cli.interrupts_raise()\n"
+        "try:\n"
+        "    import signals_while_imported\n"
+        "    time.sleep(10)\n"
+        "except KeyboardInterrupt:\n"
+        "    whole = getattr(sys.modules.get('signals_while_imported'), 'done', False)\n"
+        "    print('imported whole:', whole, file=sys.stderr)\n"
+        "    sys.exit(cli.files_interrupted())\n")
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(tmp_path), str(ROOT)])}
+    proc = subprocess.run([sys.executable, "-m", "imports_it"], cwd=tmp_path, env=env,
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 130, proc.stderr
+    assert "imported whole: True" in proc.stderr
+
+
 def test_rigid_reference_names_an_output_folder_it_cannot_write(tmp_path):
     """Issue 25, defect 8: `--out` a file was a traceback after the first case."""
     blocker = tmp_path / "file"
