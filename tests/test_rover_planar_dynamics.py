@@ -216,3 +216,35 @@ def test_a_short_step_does_not_corrupt_the_steps_after_it(short):
     assert math.isfinite(odd["chassis.az"][400])
     if short < 1e-9:   # multibody.TINY_STEP: nothing moves, the outputs are held
         assert odd["chassis.az"][400] == odd["chassis.az"][399]
+
+
+#: A loaded, rolling rover on a wavy stand-in ground (tests/test_rover_planar_fmu.py's RUN).
+WAVY = dict(heights=lambda t: (0.02 * math.sin(4.0 * t), 0.0, 0.01 * math.sin(3.0 * t)),
+            speed=lambda t: SPEED_200_M_PER_H)
+
+
+def test_a_step_split_in_two_very_short_ones_moves_the_rover_alike():
+    """A variable-step host halves a step to estimate its error. Chipmunk's joint solver
+    removes a fraction of the joints' velocity error in every step however short, so at
+    its 10 iterations two consecutive steps of 5e-7 s discarded (1450 m/s2 read from a
+    finite velocity change). In communication steps shorter than 1e-4 s it now runs 100
+    iterations: after 0.5 s of 5 ms steps, one step of 1e-6 s and two of 5e-7 s leave
+    every wheel's velocities within 1e-6 m/s (rad/s) of each other, and the 5 ms step
+    after them gives the chassis acceleration of a run without them within 0.1 m/s2
+    (measured: 0.001 after the one step, 0.092 after the two, of -0.526 m/s2)."""
+    ground = StandInGround(traction=50.0)
+    rovers = []
+    for steps in ([], [1e-6], [5e-7, 5e-7]):
+        model = make_rover()
+        drive(model, ground, t_end=0.5, h=0.005, **WAVY)
+        if steps:
+            drive(model, ground, None, t_start=0.5, steps=steps, **WAVY)
+        rovers.append(model)
+    names = [f"wheel[{i}].{k}" for i in WHEEL_IDS for k in ("vx", "vz", "omega")]
+    plain, one, two = rovers
+    assert max(abs(one[n] - two[n]) for n in names) < 1e-6
+    after = []
+    for model, start in zip(rovers, (0.5, 0.500001, 0.500001)):
+        drive(model, ground, None, t_start=start, steps=[0.005], **WAVY)
+        after.append(model["chassis.az"])
+    assert all(abs(az - after[0]) < 0.1 for az in after[1:]), after

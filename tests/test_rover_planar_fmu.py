@@ -198,9 +198,11 @@ def test_fmu_equals_the_in_process_model_bit_for_bit(instance):
     assert through_fmi == direct
 
 
-#: A host's step sequence: 5 ms steps, one of 1e-6 s, one of 1.24e-10 s (the last step
-#: of a host that sums its time) and one of 1e-3 s between them.
-ODD_STEPS = [0.005] * 60 + [1e-6] + [0.005] * 20 + [1.24e-10] + [1e-3] + [0.005] * 20
+#: A host's step sequence: 5 ms steps, one of 1e-6 s, two of 5e-7 s (the compiled step
+#: raises the joint solver's iterations in them as the Python step does), one of
+#: 1.24e-10 s (the last step of a host that sums its time) and one of 1e-3 s between them.
+ODD_STEPS = ([0.005] * 60 + [1e-6] + [0.005] * 10 + [5e-7] * 2 + [0.005] * 10
+             + [1.24e-10] + [1e-3] + [0.005] * 20)
 
 
 def test_fmu_equals_the_in_process_model_bit_for_bit_at_any_steps(instance):

@@ -27,7 +27,9 @@ class RoverPlanar(RoverSlave):
         for name, default, unit, text, lo, hi in GEOMETRY + MASSES + CONTROL:
             self.parameter(name, default, unit=unit, description=text, min=lo, max=hi)
         self.parameter("solver.iterations", 10, kind=int,
-                       description="pymunk joint solver iterations per internal step",
+                       description="pymunk joint solver iterations per internal step "
+                                   "(at least 100 in communication steps shorter than "
+                                   "1e-4 s)",
                        min=1, max=1000)
         self.parameter("speed_control.mode", 1, kind=int, min=0, max=1,
                        description="0: each wheel's spin follows speed_command / wheel "

@@ -78,6 +78,18 @@ ACCEL_LIMIT = 100.0 * G0
 #: less reads as an acceleration of hundreds of g (8.9 km/s2 in 1.24e-10 s, the last
 #: step of a host that sums its time). Mirrored in rover_substeps.c (rover_step).
 TINY_STEP = 1e-9
+#: Communication steps shorter than this [s] run Chipmunk's joint solver with at least
+#: SHORT_STEP_ITERATIONS iterations (PlanarRover.advance). The solver is iterative with
+#: a fixed count: each step removes a fraction of the joints' velocity error, however
+#: short the step, and in a step far shorter than the rover's own time scales that
+#: finite change reads as a large acceleration (measured on the stand-in ground after
+#: 0.5 s at 5 ms: at 10 iterations two consecutive steps of 5e-7 s discard at 1450 m/s2;
+#: one step of 1e-6 s against two of 5e-7 s moves a wheel's vz by 0.38 mm/s at 30
+#: iterations, by 4e-8 m/s at 100). Only a host that takes such steps (an
+#: error-controlled one) sees the difference: the fixed steps of our runs and of the
+#: archives are all longer. Mirrored in rover_substeps.c (rover_step).
+SHORT_STEP = 1e-4
+SHORT_STEP_ITERATIONS = 100
 #: Bound on the separation of a pin joint's two anchor points [m].
 JOINT_GAP_LIMIT = 0.005
 
@@ -93,11 +105,38 @@ BODY_NAMES = ("chassis", "rocker", "bogie", "wheel 1", "wheel 2", "wheel 3")
 PIVOT_JACC_OFFSET = 200
 GEAR_JACC_OFFSET = 144
 SPACE_DT_OFFSET = 88
+#: cpSpace.iterations (an int, the struct's first field), which pymunk's
+#: Space.iterations sets; the compiled step sets it in C (compiled_step checks it).
+SPACE_ITERATIONS_OFFSET = 0
+
+
+def solver_iterations(iterations, h):
+    """Joint solver iterations per internal step in a communication step of ``h`` [s]:
+    ``iterations``, at least SHORT_STEP_ITERATIONS where h < SHORT_STEP (the constant's
+    comment has the measurement).
+
+    Parameters
+    ----------
+    iterations : int
+        The rover's setting (solver.iterations), >= 1.
+    h : float
+        Communication step [s], > 0.
+
+    Returns
+    -------
+    int
+    """
+    return iterations if h >= SHORT_STEP else max(iterations, SHORT_STEP_ITERATIONS)
 
 
 def _double_pointer(handle, offset):
     """``double*`` to byte ``offset`` of a Chipmunk object (cffi pointer)."""
     return ffi.cast("double *", ffi.cast("char *", handle) + offset)
+
+
+def _int_pointer(handle, offset):
+    """``int*`` to byte ``offset`` of a Chipmunk object (cffi pointer)."""
+    return ffi.cast("int *", ffi.cast("char *", handle) + offset)
 
 
 def _doubles(handle, offset, count):
@@ -170,6 +209,9 @@ class PlanarRover:
         self.linkage = linkage
         self.masses = masses
         self.dt_max = dt_max
+        #: The joint solver's iterations per internal step (at least SHORT_STEP_ITERATIONS
+        #: in communication steps shorter than SHORT_STEP).
+        self.iterations = int(iterations)
         self.radius = linkage.wheel_radius
         self.controllers = [WheelSpeedPI(drive.kp, drive.ki, drive.torque_max,
                                          masses.wheel_inertia) for _ in WHEELS]
@@ -282,6 +324,7 @@ class PlanarRover:
         n = substep_count(h, min(self.dt_max, self.stable_step(loads)))
         dt = h / n
         self._hold_warm_start(dt)
+        self.space.iterations = solver_iterations(self.iterations, h)
         if self.speed_loop is None:
             omega_ref = speed_command / self.radius
         else:  # sampled at the communication point, held over the step
@@ -422,15 +465,20 @@ class PlanarRover:
             self.get_state()  # checks the layout of the impulses
         except ValueError:
             return None
+        if _int_pointer(self._space_ptr, SPACE_ITERATIONS_OFFSET)[0] != self.space.iterations:
+            return None  # not the layout the compiled step writes the iterations into
         impulses = ([_double_pointer(j._constraint, PIVOT_JACC_OFFSET) for j in self.pins]
                     + [_double_pointer(self.gear._constraint, GEAR_JACC_OFFSET),
-                       _double_pointer(self._space_ptr, SPACE_DT_OFFSET)])
+                       _double_pointer(self._space_ptr, SPACE_DT_OFFSET),
+                       _int_pointer(self._space_ptr, SPACE_ITERATIONS_OFFSET)])
         loop = self.speed_loop
         constants = {"h_max": h_max, "dt_max": self.dt_max, "min_step": MIN_INTERNAL_STEP,
                      "mount": [c for point in self.mounts for c in point],
                      "wheel_mass": self.masses.wheel_mass, "radius": self.radius,
                      "speed_limit": SPEED_LIMIT, "accel_limit": ACCEL_LIMIT,
-                     "gap_limit": JOINT_GAP_LIMIT, "speed_loop": loop is not None}
+                     "gap_limit": JOINT_GAP_LIMIT, "speed_loop": loop is not None,
+                     "short_step": SHORT_STEP, "iterations": self.iterations,
+                     "short_iterations": SHORT_STEP_ITERATIONS}
         if loop is not None:
             constants.update(loop_kp=loop.kp, loop_ki=loop.ki, loop_slip_max=loop.slip_max)
         context = self._native.step_context(impulses, constants)

@@ -52,7 +52,9 @@ class RoverStep(ctypes.Structure):
                 + [(name, ctypes.c_double)
                    for name in ("loop_kp", "loop_ki", "loop_slip_max", "loop_integral")]
                 + [("integral", ctypes.c_double * 3), ("state", ctypes.c_double * 36),
-                   ("mount", ctypes.c_double * (2 * MOUNTS))])
+                   ("mount", ctypes.c_double * (2 * MOUNTS)),
+                   ("space_iterations", ctypes.c_void_p), ("short_step", ctypes.c_double),
+                   ("iterations", ctypes.c_long), ("short_iterations", ctypes.c_long)])
 
 
 #: Chipmunk functions the compiled step calls to put the bodies back (RoverStep's setters).
@@ -114,16 +116,18 @@ class NativeSubsteps:
 
         Parameters
         ----------
-        impulses : sequence of 7 cffi cdata
+        impulses : sequence of 8 cffi cdata
             ``double*`` of the five pin joints' accumulated impulses, the gear joint's and
-            the space's last step (PlanarRover.compiled_step).
+            the space's last step, then ``int*`` of the space's solver iterations
+            (PlanarRover.compiled_step).
         constants : dict
-            {field: value} of RoverStep's constants (h_max ... loop_slip_max).
+            {field: value} of RoverStep's constants (h_max ... short_iterations).
         """
         context = RoverStep(ctypes.pointer(self._core),
                             *(_address(ffi.addressof(lib, name)) for name in RESTORE_FUNCTIONS))
         context.pin_impulse[:] = [_address(p) for p in impulses[:5]]
-        context.gear_impulse, context.space_dt = (_address(p) for p in impulses[5:])
+        context.gear_impulse, context.space_dt, context.space_iterations = (
+            _address(p) for p in impulses[5:])
         for name, value in constants.items():
             if name == "mount":
                 context.mount[:] = value

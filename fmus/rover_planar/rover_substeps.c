@@ -166,6 +166,9 @@ typedef struct {
     double integral[3];     /* the motors' integrals, */
     double state[36];       /* the bodies' (x, z, vx, vz, angle, spin) after the last step */
     double mount[2 * MOUNTS]; /* the mount points (x, z) in the chassis frame [m] */
+    int* space_iterations;  /* cpSpace.iterations */
+    double short_step;      /* multibody.SHORT_STEP */
+    long iterations, short_iterations; /* solver.iterations, multibody.SHORT_STEP_ITERATIONS */
 } RoverStep;
 
 enum { ROVER_OUTPUTS = 32 + 2 * MOUNTS };
@@ -254,6 +257,9 @@ int rover_step(RoverStep* r, const double* in, double* out, double h) {
     Snapshot before;
     take(r, &before);
     if (*r->space_dt < dt) *r->space_dt = dt;   /* PlanarRover._hold_warm_start */
+    /* multibody.solver_iterations */
+    *r->space_iterations = (int)(h >= r->short_step || r->iterations >= r->short_iterations
+                                 ? r->iterations : r->short_iterations);
     double integral[3] = {r->integral[0], r->integral[1], r->integral[2]};
     double sub[45];
     rover_substeps(r->core, loads, integral, omega_ref, dt, n, sub);
