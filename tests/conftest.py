@@ -20,7 +20,6 @@ for _script in fmu_scripts().values():
 build_master()
 
 
-
 @pytest.fixture(scope="session", autouse=True)
 def _temporary_folder_of_the_session(tmp_path_factory):
     """TMPDIR of the processes the tests start: a folder of the session's basetemp,

@@ -241,7 +241,7 @@ def test_a_step_split_in_two_very_short_ones_moves_the_rover_alike():
             drive(model, ground, None, t_start=0.5, steps=steps, **WAVY)
         rovers.append(model)
     names = [f"wheel[{i}].{k}" for i in WHEEL_IDS for k in ("vx", "vz", "omega")]
-    plain, one, two = rovers
+    _, one, two = rovers
     assert max(abs(one[n] - two[n]) for n in names) < 1e-6
     after = []
     for model, start in zip(rovers, (0.5, 0.500001, 0.500001)):

@@ -21,6 +21,7 @@ The references belong to the FMU sources they were made from: after an intended
 change to a model, regenerate them with this command and review the difference.
 """
 import argparse
+import dataclasses
 import sys
 from pathlib import Path
 
@@ -44,8 +45,7 @@ RECORDED_CASE = master.Case(surface="rough_mare", speed=200.0, length=1.0, seed=
 
 #: The spatial system's run whose rover inputs become RoverSpatial_in.csv: the same
 #: case with both sides of the rover.
-RECORDED_SPATIAL = master.Case(surface="rough_mare", speed=200.0, length=1.0, seed=1,
-                               step=STEP_SIZE, rover="spatial")
+RECORDED_SPATIAL = dataclasses.replace(RECORDED_CASE, rover="spatial")
 
 #: {FMU name: (the case recorded, instance whose inputs are recorded, reference outputs)}.
 MODELS = {
