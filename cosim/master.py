@@ -52,11 +52,12 @@ SURFACES = {"flat": 0, "smooth_mare": 1, "rough_mare": 2, "rough_upland": 3,
 #: Default communication step [s] (docs/results.md, "Communication step", has every
 #: surface; tests/test_coupling_convergence.py). 2.5 ms since the soil remembers
 #: (issue 24): its elastic reloading is about 100 times stiffer than the Bekker slope
-#: and the rover's contact mode moves to about 30 Hz. Rough mare at 200 m/h: at 10 ms
-#: the run fails (a wheel spins up at 214 s), at 5 ms it chatters at the step's Nyquist
-#: frequency (dominant 100 Hz), and 2.5 and 1.25 ms agree within 2 % in peak and 1 % in
-#: RMS. (10 ms before, since the interface friction mobilises over K_i = 1.15 mm,
-#: issue 23.)
+#: and the rover's contact mode moves to about 30 Hz. Rough mare at 200 m/h (since the
+#: thrust's mobilisation crosses the interface, issue 26): 10 ms runs at twice the RMS of
+#: 2.5 ms, 5 ms within 1.5 % of it, and 2.5 and 1.25 ms agree within 1.5 % in peak and
+#: 0.3 % in RMS; where wheels drop off ramps and facets (rough upland, the obstacles,
+#: the landing area) 5 ms still reads 1.2 to 1.4 times the RMS of 2.5 ms. (10 ms before
+#: issue 24, since the interface friction mobilises over K_i = 1.15 mm, issue 23.)
 DEFAULT_STEP = 0.0025
 #: Surfaces whose default step is shorter. obstacle_one_side: where a wheel rolls off the
 #: 40 deg ramp's foot its contact plane turns within one step and the load jumps
@@ -84,10 +85,13 @@ LOAD_JACOBIAN = ("dFx_dz", "dFx_dvx", "dFx_dvz", "dFx_domega", "dFz_dvx", "dFz_d
                  "dMy_dz", "dMy_dvx", "dMy_dvz", "dMy_domega")
 WHEEL_FORCES = ("force.x", "force.z", "torque", "stiffness", "damping") + LOAD_JACOBIAN
 #: The wheel state the forces and their Jacobian were evaluated at (the expansion point),
-#: then the soil's unloading stiffness from there (docs/architecture.md, "The soil
-#: remembers").
+#: then the soil's law from there: its two-slope law (docs/architecture.md, "The soil
+#: remembers") and the thrust's mobilisation ("The thrust's mobilisation crosses the
+#: interface").
 WHEEL_ORIGIN = ("origin.z", "origin.vx", "origin.vz", "origin.omega", "unload.stiffness",
-                "yield.stiffness", "yield.dz")
+                "yield.stiffness", "yield.dz", "thrust_max.friction", "thrust_max.total",
+                "mobilisation.friction_gain", "mobilisation.rest_gain", "contact_radius",
+                "origin.slope", "mobilisation.v_min")
 #: What a wheel leaves in the soil (its outputs) and the inputs of the wheel behind they
 #: connect to, in the same order: wheel i -> wheel i + 1 (docs/architecture.md, "The
 #: soil remembers").
@@ -95,7 +99,8 @@ WHEEL_TRACK = ("track.x", "track.sinkage", "track.pressure")
 WHEEL_LEAD = ("lead.x", "lead.sinkage", "lead.pressure")
 #: The rover inputs WHEEL_FORCES + WHEEL_ORIGIN connect to, per wheel, in the same order.
 ROVER_LOADS = (("Fx", "Fz", "My", "kz", "cz") + LOAD_JACOBIAN
-               + ("z0", "vx0", "vz0", "omega0", "kz_unload", "kz_yield", "yield_dz"))
+               + ("z0", "vx0", "vz0", "omega0", "kz_unload", "kz_yield", "yield_dz",
+                  "T_friction", "T_max", "a_friction", "a_rest", "r_c", "slope0", "v_min"))
 WHEEL_RECORD = WHEEL_FORCES + ("sinkage", "slip", "normal_force", "thrust",
                                "resistance.compaction", "resistance.bulldozing",
                                "drawbar_pull", "contact_radius", "rut.floor",

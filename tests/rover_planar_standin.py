@@ -11,6 +11,7 @@ evaluated at.
 from dataclasses import dataclass
 
 from rover_planar.RoverPlanar import LOAD_INPUTS, RoverPlanar
+from rover_planar.rover_interface import LOAD_STARTS
 
 WHEEL_IDS = (1, 2, 3)
 
@@ -33,12 +34,17 @@ class StandInGround:
     unload : float
         Elastic stiffness kz_unload [N/m] above the lowest point the wheel reached, the
         stiffness below it (0: the stiffness both ways).
+    mobilisation : tuple
+        (T_friction [N], T_max [N], a_friction, a_rest [1]) passed in contact as the
+        mobilisation's law (wheel_load.thrust_law; empty: none), with r_c the radius, a
+        level ground and v_min 0.01 m/s.
     """
     stiffness: float = 1.0e5
     damping: float = 1.0e3
     traction: float = 0.0
     radius: float = 0.15
     unload: float = 0.0
+    mobilisation: tuple = ()
 
     def wheel_inputs(self, model, heights):
         """{input name: value} of the ground forces for the model's current outputs."""
@@ -51,7 +57,7 @@ class StandInGround:
             fz = fz if contact else 0.0
             fx = self.traction * (self.radius * omega - vx) if contact else 0.0
             c, r = (self.traction, self.radius) if contact else (0.0, 0.0)
-            load = {key: 0.0 for key, *_ in LOAD_INPUTS}
+            load = {key: LOAD_STARTS.get(key, 0.0) for key, *_ in LOAD_INPUTS}
             load.update({"Fx": fx, "Fz": fz, "My": -self.radius * fx,
                          "kz": self.stiffness if contact else 0.0,
                          "cz": self.damping if contact else 0.0,
@@ -60,6 +66,10 @@ class StandInGround:
                          "z0": z, "vx0": vx, "vz0": vz, "omega0": omega,
                          "kz_unload": self.unload if contact else 0.0,
                          "kz_yield": self.stiffness if contact else 0.0})
+            if contact and self.mobilisation:
+                load.update(zip(("T_friction", "T_max", "a_friction", "a_rest"),
+                                self.mobilisation))
+                load["r_c"] = self.radius
             values.update({f"wheel[{i}].{key}": value for key, value in load.items()})
         return values
 

@@ -51,14 +51,17 @@ OTHER = "flat_100"
 NAMES = ("chassis.z", "chassis.az", "chassis.vx")
 #: Agreement with the master over WINDOW (docs/interoperability.md): Ecos and libcosim;
 #: fmpy's simulate_ssp, which starts without an initialization exchange and so presses
-#: other start craters, within twice that in RMS and three times in peak.
+#: other start craters, within three times that in RMS and in peak (measured at the
+#: archive's step since the thrust's mobilisation crosses the interface: Ecos and
+#: libcosim -1.9 % and +1.7 %, fmpy -12.1 % and -16.1 %; before it fmpy -7.1 % and
+#: -21.3 %).
 RMS_TOLERANCE = 0.05       # relative, RMS of chassis.az
 PEAK_TOLERANCE = 0.10      # relative, largest |chassis.az|
 #: m, largest difference of chassis.z (fmpy: twice): 0.24 mm in Ecos and libcosim, 0.66
 #: mm in fmpy, the ruts' depths differing by engine (issue 24; 0.19 mm in fmpy before).
 Z_TOLERANCE = 0.5e-3
 #: The factor fmpy's tolerances get (above).
-FMPY_FACTOR = {"rms": 2.0, "peak": 3.0, "dz": 2.0}
+FMPY_FACTOR = {"rms": 3.0, "peak": 3.0, "dz": 2.0}
 ENGINES = ("ecos", "libcosim", "fmpy")
 
 

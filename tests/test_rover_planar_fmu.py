@@ -16,6 +16,7 @@ from rover_planar.linkage import Linkage
 from rover_planar.multibody import PlanarRover
 from rover_planar.rover_types import Drive, MassModel
 from rover_planar.rover_interface import SPEED_200_M_PER_H
+from rover_planar.wheel_load import SOIL_LAW_SIZE
 from rover_planar_standin import StandInGround, drive, make_rover
 
 #: The start make_rover gives the in-process rover: touching the stand-in ground.
@@ -80,8 +81,10 @@ def small_rover(native=None):
                        native=native)
 
 
-#: A stiff spring-damper load about the start height (15 load values, expansion point).
-LOADS = [(0.0, 30.0, 0.0, 1e5, 1e3) + (0.0,) * 10 + (0.15, 0.0, 0.0, 0.0) + (0.0,) * 3] * 3
+#: A stiff spring-damper load about the start height (15 load values, expansion point,
+#: no soil law).
+LOADS = [(0.0, 30.0, 0.0, 1e5, 1e3) + (0.0,) * 10 + (0.15, 0.0, 0.0, 0.0)
+         + (0.0,) * SOIL_LAW_SIZE] * 3
 
 
 def test_pymunk_copy_does_not_continue_the_trajectory():

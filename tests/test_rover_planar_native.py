@@ -39,10 +39,11 @@ def bumpy(t):
     return tuple(0.06 * (int(4.0 * t + phase) % 2) for phase in (0.0, 0.5, 0.25))
 
 
-def run(monkeypatch_python, unload=0.0, **parameters):
+def run(monkeypatch_python, unload=0.0, mobilisation=(), **parameters):
     model = make_rover(**parameters)
     assert model.rover.native is (not monkeypatch_python)
-    ground = StandInGround(stiffness=2.0e4, damping=200.0, traction=300.0, unload=unload)
+    ground = StandInGround(stiffness=2.0e4, damping=200.0, traction=300.0, unload=unload,
+                           mobilisation=mobilisation)
     return drive(model, ground, 3.0, heights=bumpy, speed=lambda t: 0.2 * (t > 0.5),
                  record=RECORD)
 
@@ -53,6 +54,7 @@ CASES = {
                                                   "differential.ratio": 0.5},
     "spin control, fine internal step": {"speed_control.mode": 0, "step.internal": 5e-4},
     "a soil that unloads stiffly (two-slope load)": {"unload": 1.0e6},
+    "a thrust that mobilises with the slip": {"mobilisation": (2.0, 5.0, 2.0, 0.5)},
 }
 
 

@@ -17,8 +17,9 @@ from rover_planar.multibody import PlanarRover  # noqa: E402
 from rover_planar.rover_types import Drive, MassModel, SpeedControl  # noqa: E402
 from rover_spatial.spatial_model import (DEFAULT_TRACK, WHEEL_NAMES, box_inertia,  # noqa: E402
                                          planar_link_inertia)
-from rover_spatial.spatial_multibody import (LOAD_VALUES, SpatialRover,  # noqa: E402
-                                             euler_angles)
+from rover_spatial.spatial_multibody import (LOAD_VALUES, PLANAR_VALUES,  # noqa: E402
+                                             SpatialRover, euler_angles)
+from rover_spatial.wheel_load import SOIL_LAW_SIZE  # noqa: E402
 
 #: RoverPlanar's defaults (its readme).
 LINKAGE = Linkage(wheel_radius=0.15, rocker_front=0.5, rocker_rear=0.25,
@@ -36,10 +37,10 @@ H = 0.005
 
 
 def spring_load(z, vx, vz, omega, ground=0.0, vy=0.0):
-    """The 28 load values of a wheel on a linear spring-damper ground at ``ground``:
+    """The LOAD_VALUES load values of a wheel on a linear spring-damper ground at ``ground``:
     Fz = K (ground + r - z) - C vz, Fx = -CX vx, Fy = -CX vy, with their Jacobian,
     expanded about the wheel state itself (a Gauss-Seidel exchange)."""
-    origin = [z, vx, vz, omega, 0.0, 0.0, 0.0]
+    origin = [z, vx, vz, omega] + [0.0] * SOIL_LAW_SIZE
     penetration = ground + LINKAGE.wheel_radius - z
     if penetration <= 0.0:
         return [0.0] * 15 + origin + [0.0] * 5 + [vy]
@@ -88,7 +89,7 @@ def test_a_link_in_its_plane_has_the_planar_pitch_inertia_and_the_plane_body_law
 
 def test_without_ground_the_chassis_falls_at_lunar_gravity():
     rover = spatial()
-    loads = [[0.0] * 15 + [rover.wheel_state(i)[2]] + [0.0] * 12
+    loads = [[0.0] * 15 + [rover.wheel_state(i)[2]] + [0.0] * (LOAD_VALUES - 16)
              for i in range(len(WHEEL_NAMES))]
     for _ in range(20):
         step = rover.advance(H, loads, 0.0)
@@ -106,7 +107,7 @@ def test_static_wheel_loads_sum_to_the_weight_and_are_the_planar_sides():
     assert sum(vertical) == pytest.approx(2.0 * MASSES.side_mass * GRAVITY, rel=1e-3)
     planar = PlanarRover(LINKAGE, MASSES, DRIVE, GRAVITY, 1.0, 0.002, 10, 0.0, START_Z)
     for _ in range(2000):
-        planar_loads = [spring_load(*planar.wheel_state(i)[1:5])[:22] for i in range(3)]
+        planar_loads = [spring_load(*planar.wheel_state(i)[1:5])[:PLANAR_VALUES] for i in range(3)]
         planar.advance(H, planar_loads, 0.0)
     planar_vertical = [load[1] for load in planar_loads]
     assert vertical[:3] == pytest.approx(planar_vertical, rel=1e-4)
@@ -282,7 +283,8 @@ def test_the_compiled_internal_steps_are_the_python_ones_bit_for_bit():
     """spatial_substeps.c against SpatialRover._python_substeps: two rovers, one each
     way, driven from their own states over a raised wheel, an odd step sequence (every
     internal-step count from 1 to 4, a step the velocity bound cuts) and a lateral
-    force: every output of every step equal."""
+    force and, on three wheels, the mobilisation's law: every output of every step
+    equal."""
     from rover_planar.rover_types import SpeedControl as Loop
     rovers = [spatial(native=False, speed_control=Loop(0.2, 0.5, 0.5)),
               spatial(native=True, speed_control=Loop(0.2, 0.5, 0.5))]
@@ -295,6 +297,10 @@ def test_the_compiled_internal_steps_are_the_python_ones_bit_for_bit():
             for i in range(6):
                 _, _, z, vx, vy, vz, omega, _ = rover.wheel_state(i)
                 load = traction_load(z, vx, vz, omega, vy + 0.002 * (i - 2.5))
+                if load[1] > 0.0 and i % 2:  # the mobilisation's law on three wheels
+                    law = 15 + 4 + 3
+                    load[law:law + 7] = [12.0, 20.0, 40.0, 4.0, LINKAGE.wheel_radius, 0.05,
+                                         0.01]
                 if i == 0 and k > 100:
                     load[1] += 5.0                  # a bump under the front left wheel
                 loads.append(load)
@@ -318,7 +324,7 @@ def test_mount_points_move_with_the_rigid_chassis():
     state = rover.get_state()
     state["qvel"][3:6] = [1.0, 0.5, -0.3]  # angular velocity, body axes
     rover.set_state(state)
-    no_load = [[0.0] * 15 + [rover.wheel_state(i)[2]] + [0.0] * 12 for i in range(6)]
+    no_load = [[0.0] * 15 + [rover.wheel_state(i)[2]] + [0.0] * (LOAD_VALUES - 16) for i in range(6)]
     step = rover.advance(0.001, no_load, 0.0)
     assert step.mounts[0:3] == pytest.approx((*step.horizontal, step.az_mean), abs=1e-12)
 

@@ -104,23 +104,6 @@ def test_bulldozing_hand_value_at_rover_load():
     assert value == pytest.approx(24.55, rel=2e-3)
 
 
-def test_janosi_rises_to_one_and_is_accurate_at_small_shear():
-    xs = [0.0, 1e-8, 1e-4, 9.99e-4, 1.001e-3, 0.01, 0.3, 1.0, 3.0, 30.0, 3000.0]
-    values = [bekker.janosi_mobilisation(x)[0] for x in xs]
-    assert values[0] == 0.0
-    assert all(b > a for a, b in zip(values, values[1:]))
-    assert values[-1] == pytest.approx(1.0, abs=1e-3) and values[-1] < 1.0
-    for x in xs[1:]:
-        exact = (1.0 + math.expm1(-x) / x if x > 1e-3
-                 else x / 2 - x * x / 6 + x ** 3 / 24 - x ** 4 / 120)
-        assert bekker.janosi_mobilisation(x)[0] == pytest.approx(exact, rel=1e-9)
-    for x in (5e-4, 0.2, 2.0, 20.0):
-        h = 1e-6 * x
-        numeric = (bekker.janosi_mobilisation(x + h)[0]
-                   - bekker.janosi_mobilisation(x - h)[0]) / (2 * h)
-        assert bekker.janosi_mobilisation(x)[1] == pytest.approx(numeric, rel=1e-6)
-
-
 def test_contact_length_and_rigid_thrust_hand_values():
     # l = R arccos(1 - z/R): z = R(1 - cos 30 deg) -> l = R pi/6, dl/dz = 1 / sin 30 deg
     length, rate = bekker.contact_length(0.15 * (1 - math.cos(math.pi / 6)), 0.15)

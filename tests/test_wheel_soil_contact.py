@@ -12,11 +12,12 @@ import random
 
 import pytest
 
-from wheel_soil.bekker import janosi_mobilisation, static_sinkage
+from wheel_soil.bekker import static_sinkage
 from wheel_soil.contact import SinkageOutOfRange, WheelSoilModel
 from wheel_soil.geometry import VaneWheel, contact_radius
 from wheel_soil.interaction import (DING_2011, FITTED_LUG_RATIO, FITTED_SLIP, Interaction,
                                     before)
+from wheel_soil.mobilisation import janosi_mobilisation
 from wheel_soil.soils import SOIL_SETS
 
 WHEEL = VaneWheel(diameter=0.30, width=0.14, vane_width=0.1225, vane_height=0.02,

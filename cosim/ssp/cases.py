@@ -25,8 +25,10 @@ def standard_step():
     (docs/architecture.md, "The expansion point travels with the Jacobian"): a quarter
     of the smallest default step of STANDARD_SURFACES (master.default_step). Half was
     enough before the soil remembered (issue 24); with its stiff elastic contact, on the
-    default case at half (1.25 ms) Ecos and libcosim read the peak 31 % and the RMS
-    6.5 % above our master, at a quarter (0.625 ms) within 6.5 % and 0.3 %
+    default case (since the thrust's mobilisation crosses the interface, issue 26) Ecos
+    and libcosim read, from the front wheel's arrival for 12 s, the RMS 58 % above our
+    master at the default step, 4.1 % at half (1.25 ms), -1.9 % at a quarter (0.625 ms),
+    and over the whole case at a quarter the peak 1.8 % and the RMS 0.7 % above it
     (docs/interoperability.md)."""
     return 0.25 * min(master.default_step(surface) for surface in STANDARD_SURFACES)
 

@@ -33,8 +33,8 @@ from cosim.build import ensure_fmu, fmu_scripts
 START_TIME = 0.0
 STOP_TIME = 1.25   # s: 500 communication points, as many as 5 s at 10 ms made
 #: Shorter stop times where the inputs of 1.25 s pass the 1 MB the rules allow a file:
-#: RoverSpatial's 169 inputs (1.5 MB at 1.25 s).
-STOP_TIMES = {"RoverSpatial": 0.75}
+#: RoverSpatial's 211 inputs (1.9 MB at 1.25 s).
+STOP_TIMES = {"RoverSpatial": 0.6}
 STEP_SIZE = master.DEFAULT_STEP  # s, the master's default communication step
 REL_TOL = 1e-4     # of the signal's range, for comparing a replay with the reference
 

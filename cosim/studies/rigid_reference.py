@@ -57,6 +57,7 @@ from cosim.build import import_sources
 import_sources()
 
 from rover_planar.RoverPlanar import RoverPlanar  # noqa: E402
+from rover_planar.wheel_load import SOIL_LAW_SIZE  # noqa: E402
 from terrain_profile.profile import SURFACES, build_profile  # noqa: E402
 
 #: Adams IMPACT defaults in Adams' units: stiffness [N/mm], exponent [1], damping
@@ -162,15 +163,17 @@ def wheel_contact(facets, x, z, vx, vz, omega, angle):
 #: the load's Jacobian, all zero (the contact is evaluated every internal step and held
 #: over it).
 NO_JACOBIAN = (0.0,) * 12
-#: kz_unload, kz_yield, yield_dz: the one-slope expansion (rover_planar.wheel_load).
-NO_SOIL_LAW = (0.0,) * 3
+#: The soil's law (rover_planar.wheel_load.SOIL_LAW_SIZE), all zero: the one-slope
+#: expansion, without the mobilisation's law.
+NO_SOIL_LAW = (0.0,) * SOIL_LAW_SIZE
 
 
 def rover_load(facets, state):
-    """The 22 load values of one wheel as RoverPlanar's ``advance`` takes them: the
+    """The load values of one wheel as RoverPlanar's ``advance`` takes them: the
     contact force and moment (:func:`wheel_contact`), a zero Jacobian, the wheel state
     (z, vx, vz, omega) as the expansion point (immaterial with a zero Jacobian) and no
-    two-slope soil law (the rigid ground has no memory). ``state`` is the rover's wheel
+    soil law (the rigid ground has no memory, and its contact is evaluated every
+    internal step). ``state`` is the rover's wheel
     state (x, z, vx, vz, omega, angle)."""
     return wheel_contact(facets, *state) + NO_JACOBIAN + tuple(state[1:5]) + NO_SOIL_LAW
 

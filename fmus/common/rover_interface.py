@@ -44,10 +44,27 @@ LOAD_INPUTS = (
                         "depth"),
     ("yield_dz", "m", "change of the height of wheel {i} from z0 that reaches that depth "
                       "(<= 0; 0: pressing plastically at z0)"),
+    # the mobilisation's law: connect from the WheelSoil outputs thrust_max.friction,
+    # thrust_max.total, mobilisation.friction_gain, mobilisation.rest_gain,
+    # contact_radius, origin.slope and mobilisation.v_min (wheel_load; 0 and 0: the expansion
+    # alone)
+    ("T_friction", "N", "interface friction part of the maximum thrust of wheel {i} at z0"),
+    ("T_max", "N", "maximum thrust of wheel {i} at z0"),
+    ("a_friction", "1", "gain l / K_i of the slip over which T_friction mobilises, wheel {i}"),
+    ("a_rest", "1", "gain l / K of the slip over which T_max - T_friction mobilises, "
+                    "wheel {i}"),
+    ("r_c", "m", "rolling contact radius of wheel {i} at z0"),
+    ("slope0", "rad", "ground slope under wheel {i} the load was evaluated at"),
+    ("v_min", "m/s", "slip regularisation speed of the soil model of wheel {i} (> 0)"),
 )
 #: Start values of the load inputs that do not start at 0: the expansion point's height
-#: is the wheels' start height with the default initial.z.
-LOAD_STARTS = {"z0": 0.146}
+#: is the wheels' start height with the default initial.z; the slip regularisation speed
+#: WheelSoil's default slip_v_min.
+LOAD_STARTS = {"z0": 0.146, "v_min": 0.01}
+#: Lower bounds of the load inputs that have one: the slip regularisation speed is not
+#: negative (WheelSoil's slip_v_min is > 0; 0 only where unconnected, as a host that
+#: starts its connectors at 0.0 passes it with T_friction = T_max = 0: no law).
+LOAD_MINIMA = {"v_min": 0.0}
 
 #: Default speed command: 200 m/h (the paper's straight-driving speed) [m/s].
 SPEED_200_M_PER_H = 200.0 / 3600.0
@@ -132,7 +149,7 @@ class RoverSlave(LunarSlave):
         for i in wheel_ids:
             for key, unit, text in load_inputs:
                 self.input(f"wheel[{i}].{key}", LOAD_STARTS.get(key, 0.0), unit=unit,
-                           description=text.format(i=i))
+                           description=text.format(i=i), min=LOAD_MINIMA.get(key))
         for i in wheel_ids:
             self.output(f"query[{i}].x", unit="m",
                         description=f"terrain query abscissa of wheel {i}: its centre x")

@@ -1,6 +1,6 @@
 /*
  * The rovers' wheel load inside a communication step, their internal steps and their
- * drive, compiled: wheel_load.linearized_wheel_load, stable_internal_step and
+ * drive, compiled: wheel_load.thrust_law, linearized_wheel_load, stable_internal_step and
  * substep_count, drive.WheelSpeedPI.step and VehicleSpeedPI.rim_speed (fmus/common, shared by
  * rover_planar and rover_spatial), operation for operation, for the compiled internal
  * steps of both rovers (rover_planar/rover_substeps.c, rover_spatial/spatial_substeps.c;
@@ -11,14 +11,38 @@
 #define ROVER_LOADS_H
 
 #include <math.h>
+#include <stddef.h>
 
-/* the contract's load values per wheel (wheel_load.LOAD_SIZE) */
-enum { LOAD_SIZE = 15 };
+#include "mobilisation.h"
 
-/* wheel_load.linearized_wheel_load; returns my_omega, writes fx, fz, my */
+/* the contract's load values per wheel (wheel_load.LOAD_SIZE), the soil's law after the
+ * expansion point (wheel_load.SOIL_LAW_SIZE) and wheel_load.thrust_law's values */
+enum { LOAD_SIZE = 15, SOIL_LAW_SIZE = 10, THRUST_LAW_SIZE = 14 };
+
+/* wheel_load.thrust_law: writes law (THRUST_LAW_SIZE values); returns 0 for None */
+static int thrust_law(const double* soil, double vx0, double vz0, double omega0,
+                      double* law) {
+    double friction = soil[3], peak = soil[4], radius = soil[7], slope = soil[8];
+    if (friction == 0.0 && peak == 0.0) return 0;
+    double rest = peak - friction;
+    double cos_s = cos(slope), sin_s = sin(slope);
+    double ground = vx0 * cos_s + vz0 * sin_s;
+    double rolling = radius * omega0;
+    double rate, s, ds_dv, ds_drolling;
+    double thrust = mobilised_thrust(friction, rest, soil[5], soil[6], rolling, ground,
+                                     soil[9], &rate, &s, &ds_dv, &ds_drolling);
+    law[0] = friction; law[1] = rest; law[2] = soil[5]; law[3] = soil[6];
+    law[4] = radius; law[5] = cos_s; law[6] = sin_s; law[7] = soil[9];
+    law[8] = ground; law[9] = rolling; law[10] = thrust; law[11] = rate;
+    law[12] = ds_dv; law[13] = ds_drolling;
+    return 1;
+}
+
+/* wheel_load.linearized_wheel_load (thrust: thrust_law's values, NULL for None); returns
+ * my_omega, writes fx, fz, my */
 static double wheel_load(const double* L, double dz, double dvx, double dvz, double domega,
-                         const double* soil, double lowest, double* fx, double* fz,
-                         double* my) {
+                         const double* soil, double lowest, const double* thrust,
+                         double* fx, double* fz, double* my) {
     double unload = soil[0], yielding = soil[1], reach = soil[2];
     double spring;
     if (unload > 0.0) {
@@ -36,10 +60,27 @@ static double wheel_load(const double* L, double dz, double dvx, double dvz, dou
         *fx = 0.0; *fz = 0.0; *my = 0.0;
         return 0.0;
     }
-    *fx = L[0] + L[5] * dz + L[6] * dvx + L[7] * dvz + L[8] * domega;
+    double x = L[0] + L[5] * dz + L[6] * dvx + L[7] * dvz + L[8] * domega;
+    double m = L[2] + L[11] * dz + L[12] * dvx + L[13] * dvz + L[14] * domega;
+    double slope = L[14];
+    if (thrust != NULL) {
+        const double* T = thrust;
+        double dground = T[5] * dvx + T[6] * dvz;
+        double drolling = T[4] * domega;
+        double rate, s, ds_dv, ds_drolling;
+        double now = mobilised_thrust(T[0], T[1], T[2], T[3], T[9] + drolling,
+                                      T[8] + dground, T[7], &rate, &s, &ds_dv,
+                                      &ds_drolling);
+        double excess = now - T[10] - T[11] * (T[12] * dground + T[13] * drolling);
+        x += T[5] * excess;
+        f += T[6] * excess;
+        m -= T[4] * excess;
+        slope -= T[4] * T[4] * (rate * ds_drolling - T[11] * T[13]);
+    }
+    *fx = x;
     *fz = f;
-    *my = L[2] + L[11] * dz + L[12] * dvx + L[13] * dvz + L[14] * domega;
-    return L[14];
+    *my = m;
+    return slope;
 }
 
 /* The gains of drive.WheelSpeedPI. */

@@ -51,6 +51,29 @@ in the step (the frontier m); below it the force follows the plastic slope, abov
 elastic one from there. With kz_unload = 0 (no memory, no load) it is the one-slope
 expansion above.
 
+The thrust is not linear in the slip either (docs/architecture.md, "The thrust's
+mobilisation crosses the interface"): the interface friction mobilises over K_i = 1.15 mm
+of shear displacement, so over a contact of some 5 cm the thrust rises from zero to its
+saturation within a slip of a few percent, a spin-rate change of a few mrad/s at 100
+m/h; a tangent held over a communication step of 5 ms carries the wheel far past that
+core (seen: after a wheel relands with slip, the slip alternating between +0.6 and -0.5
+from step to step, the thrust between +-20 N, and every Jacobi engine blowing the rover
+up on flat ground). The soil model therefore also gives the law of the mobilisation
+itself, its two parts and their gains (thrust_max.friction F and thrust_max.total T_max,
+mobilisation.friction_gain a_F = l/K_i and rest_gain a_R = l/K, the contact radius r_c,
+origin.slope s and mobilisation.v_min), and inside the step the rover adds to the expansion the
+mobilisation's departure from its tangent at the expansion point:
+
+    E = T(s(q)) - T(s0) - T'(s0) (ds/dv_t dv_t + ds/d(r_c omega) r_c domega)
+
+(T and s: mobilisation.mobilised_thrust and mobilisation.slip, the soil model's own law;
+v_t = vx cos s + vz sin s; the derivatives at the expansion point) to the forces as the
+soil model does the thrust: Fx + E cos s, Fz + E sin s, My - r_c E, and the moment's slope
+in the spin rate for the motor becomes its local one, dMy/domega - r_c^2 (T'(s) ds/d(r_c
+omega) at q minus that at q0). E is of second order in q - q0, so the first-order terms
+are the soil model's Jacobian as before; with F = T_max = 0 (no load, or a host that does
+not connect them) it is the expansion alone.
+
 The rovers that apply it (rover_planar, rover_spatial) share this module (one file,
 fmus/common/wheel_load.py), with the internal steps a communication step is cut into
 (:func:`substep_count`) and the stability bound of the explicit velocity terms
@@ -59,9 +82,15 @@ fmus/common/wheel_load.py), with the internal steps a communication step is cut 
 import math
 from operator import itemgetter
 
+from .mobilisation import mobilised_thrust
+
 #: Load values per wheel before the expansion point (the contract's 15, see
-#: :func:`linearized_wheel_load`); then z0, vx0, vz0, omega0 and the two-slope law.
+#: :func:`linearized_wheel_load`); then z0, vx0, vz0, omega0 and the soil's law
+#: (SOIL_LAW_SIZE values: the two-slope law, then the mobilisation's, :func:`thrust_law`).
 LOAD_SIZE = 15
+#: The soil's law per wheel after the expansion point: kz_unload, kz_yield, yield_dz,
+#: T_friction, T_max, a_friction, a_rest, r_c, slope0, v_min.
+SOIL_LAW_SIZE = 10
 #: Smallest internal step the stability bound may ask for [s] (stable_internal_step).
 MIN_INTERNAL_STEP = 1e-5
 #: (cz, dFx_dvx, dFx_dvz, dFz_dvx) of a wheel's load values (stable_internal_step).
@@ -128,14 +157,53 @@ def stable_internal_step(loads, wheel_mass):
     return max(MIN_INTERNAL_STEP, wheel_mass / largest)
 
 
-def linearized_wheel_load(load, dz, dvx, dvz, domega, soil=(0.0, 0.0, 0.0), lowest=0.0):
+def thrust_law(soil, vx0, vz0, omega0):
+    """The mobilisation's law at the expansion point, for :func:`linearized_wheel_load`
+    inside the step (module docstring): its values and the thrust, its slope in the slip
+    and the slip's derivatives there (mobilisation.mobilised_thrust), once per
+    communication step.
+
+    Parameters
+    ----------
+    soil : sequence of SOIL_LAW_SIZE floats
+        The soil's law (SOIL_LAW_SIZE); its last seven: T_friction, T_max [N], a_friction,
+        a_rest [1], r_c [m], slope0 [rad], v_min [m/s] (> 0 where T_friction or T_max is
+        not 0).
+    vx0, vz0 : float
+        Wheel centre velocity at the expansion point [m/s].
+    omega0 : float
+        Spin rate there, forward rolling [rad/s].
+
+    Returns
+    -------
+    tuple or None
+        (F, R, a_F, a_R, r_c, cos s, sin s, v_min, v_t0, r_c omega0, T0 [N], dT/ds [N],
+        ds/dv_t, ds/d(r_c omega) [s/m]), R = T_max - F; None where F and T_max are 0
+        (no load, or not connected: the expansion alone).
+    """
+    friction, peak, friction_gain, rest_gain, radius, slope, v_min = soil[3:]
+    if friction == 0.0 and peak == 0.0:
+        return None
+    rest = peak - friction
+    cos_s, sin_s = math.cos(slope), math.sin(slope)
+    ground = vx0 * cos_s + vz0 * sin_s
+    rolling = radius * omega0
+    thrust, rate, _, ds_dv, ds_drolling = mobilised_thrust(
+        friction, rest, friction_gain, rest_gain, rolling, ground, v_min)
+    return (friction, rest, friction_gain, rest_gain, radius, cos_s, sin_s, v_min, ground,
+            rolling, thrust, rate, ds_dv, ds_drolling)
+
+
+def linearized_wheel_load(load, dz, dvx, dvz, domega, soil=(0.0, 0.0, 0.0), lowest=0.0,
+                          thrust=None):
     """Soil load on a wheel at an instant inside the communication step.
 
     Equation: the contract's first-order expansion of the wheel load (module docstring);
     with the soil's two-slope law (kz_unload > 0), its height term fz0 - kz dz is
     F_y - kz_yield (dz - y) at or below the frontier m = min(y, lowest) and
     F_y - kz_yield (m - y) - kz_unload (dz - m) above it, F_y = fz0 - kz_unload y
-    (y = yield_dz).
+    (y = yield_dz); with the mobilisation's law (``thrust``), its departure E from its
+    tangent added (module docstring: Fx + E cos s, Fz + E sin s, My - r_c E).
 
     Parameters
     ----------
@@ -150,12 +218,15 @@ def linearized_wheel_load(load, dz, dvx, dvz, domega, soil=(0.0, 0.0, 0.0), lowe
         Wheel centre velocity now minus at the expansion point [m/s].
     domega : float
         Wheel spin rate (forward rolling) now minus at the expansion point [rad/s].
-    soil : sequence of 3 floats
+    soil : sequence of 3 or more floats
         kz_unload [N/m], kz_yield [N/m], yield_dz [m] (<= 0): the soil's two-slope law
-        (kz_unload 0: kz both ways).
+        (kz_unload 0: kz both ways); further values are not read.
     lowest : float
         The lowest dz the wheel has reached in the step so far [m], <= 0 (the caller
         keeps it: min(0, every dz before)).
+    thrust : tuple or None
+        The mobilisation's law at the expansion point (:func:`thrust_law`; None: the
+        expansion alone).
 
     Returns
     -------
@@ -166,12 +237,12 @@ def linearized_wheel_load(load, dz, dvx, dvz, domega, soil=(0.0, 0.0, 0.0), lowe
     my : float
         Moment to apply now [N.m], positive forward rolling.
     my_omega : float
-        Slope of that moment in the spin rate [N.m.s/rad]: dMy/domega, or 0 after
-        lift-off.
+        Slope of that moment in the spin rate [N.m.s/rad]: dMy/domega (with ``thrust``
+        its local value), or 0 after lift-off.
     """
     (fx0, fz0, my0, kz, cz, fx_z, fx_vx, fx_vz, fx_w, fz_vx, fz_w,
      my_z, my_vx, my_vz, my_w) = load
-    unload, yielding, reach = soil
+    unload, yielding, reach = soil[0], soil[1], soil[2]
     if unload > 0.0:
         frontier = reach if reach < lowest else lowest
         at_yield = fz0 - unload * reach
@@ -184,5 +255,19 @@ def linearized_wheel_load(load, dz, dvx, dvz, domega, soil=(0.0, 0.0, 0.0), lowe
     fz = spring - cz * dvz + fz_vx * dvx + fz_w * domega
     if fz <= 0.0 <= fz0:
         return 0.0, 0.0, 0.0, 0.0
-    return (fx0 + fx_z * dz + fx_vx * dvx + fx_vz * dvz + fx_w * domega, fz,
-            my0 + my_z * dz + my_vx * dvx + my_vz * dvz + my_w * domega, my_w)
+    fx = fx0 + fx_z * dz + fx_vx * dvx + fx_vz * dvz + fx_w * domega
+    my = my0 + my_z * dz + my_vx * dvx + my_vz * dvz + my_w * domega
+    if thrust is not None:
+        (friction, rest, friction_gain, rest_gain, radius, cos_s, sin_s, v_min, ground,
+         rolling, thrust0, rate0, ds_dv0, ds_drolling0) = thrust
+        dground = cos_s * dvx + sin_s * dvz
+        drolling = radius * domega
+        now, rate, _, _, ds_drolling = mobilised_thrust(
+            friction, rest, friction_gain, rest_gain, rolling + drolling, ground + dground,
+            v_min)
+        excess = now - thrust0 - rate0 * (ds_dv0 * dground + ds_drolling0 * drolling)
+        fx += cos_s * excess
+        fz += sin_s * excess
+        my -= radius * excess
+        my_w -= radius * radius * (rate * ds_drolling - rate0 * ds_drolling0)
+    return fx, fz, my, my_w

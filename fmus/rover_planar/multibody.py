@@ -62,7 +62,7 @@ from rover_planar.mounts import MOUNTS, mount_accelerations
 from rover_planar.rover_types import StepSummary
 from rover_planar.wheel_load import (LOAD_SIZE, MIN_INTERNAL_STEP,
                                      linearized_wheel_load, stable_internal_step,
-                                     substep_count)
+                                     substep_count, thrust_law)
 
 #: Standard gravity [m/s2], the unit of the acceleration bound.
 G0 = 9.80665
@@ -382,15 +382,17 @@ class PlanarRover:
         rocker, bogie = self._carrier_ptr
         chassis = self._body_ptr[0]
         # per wheel: handle, carrier slot (0 rocker, 1 bogie), controller, the 15 load
-        # values, and the state the soil model saw (the expansion point): z0, vx0, vz0
-        # and the pymunk spin, minus the forward-rolling omega0 (bound methods and
-        # locals: this loop is the FMU's hot path)
+        # values, the state the soil model saw (the expansion point): z0, vx0, vz0
+        # and the pymunk spin, minus the forward-rolling omega0, the soil's law and the
+        # mobilisation's at the expansion point (bound methods and locals: this loop is
+        # the FMU's hot path)
         stations = []
         for w, slot, ctrl, load in zip(self._wheel_ptr, self._carrier_index,
                                        self.controllers, loads):
             z0, vx0, vz0, omega0 = map(float, load[LOAD_SIZE:LOAD_SIZE + 4])
+            soil = tuple(map(float, load[LOAD_SIZE + 4:]))
             stations.append((w, slot, ctrl.step, tuple(map(float, load[:LOAD_SIZE])), z0,
-                             vx0, vz0, -omega0, tuple(map(float, load[LOAD_SIZE + 4:]))))
+                             vx0, vz0, -omega0, soil, thrust_law(soil, vx0, vz0, omega0)))
         wheel_load = linearized_wheel_load
         lowest = [0.0, 0.0, 0.0]  # per wheel, the lowest dz reached in the step
         vc_start = vc = get_vel(chassis).y
@@ -400,7 +402,8 @@ class PlanarRover:
             # the motors measure the wheel's rotation relative to their link
             link_spin = (get_spin(rocker), get_spin(bogie))
             taus = []
-            for k, (w, slot, drive, load, z0, vx0, vz0, spin0, soil) in enumerate(stations):
+            for k, (w, slot, drive, load, z0, vx0, vz0, spin0, soil,
+                    thrust) in enumerate(stations):
                 velocity = get_vel(w)
                 vz = velocity.y
                 spin = get_spin(w)
@@ -409,7 +412,7 @@ class PlanarRover:
                 # pymunk spin is minus the forward-rolling omega
                 dz = get_pos(w).y + vz * dt - z0
                 fx, fz, my, slope = wheel_load(load, dz, velocity.x - vx0, vz - vz0,
-                                               spin0 - spin, soil, lowest[k])
+                                               spin0 - spin, soil, lowest[k], thrust)
                 if dz < lowest[k]:
                     lowest[k] = dz
                 tau, my = drive(omega_ref, link_spin[slot] - spin, my, slope, dt)

@@ -14,6 +14,7 @@ from pathlib import Path
 from pymunk._chipmunk_cffi import ffi, lib
 
 from rover_planar.mounts import MOUNTS
+from rover_planar.wheel_load import LOAD_SIZE, SOIL_LAW_SIZE
 
 #: The compiled loop, next to this module.
 LIBRARY = Path(__file__).with_name("rover_substeps.so")
@@ -24,8 +25,9 @@ CHIPMUNK_FUNCTIONS = ("cpSpaceStep", "cpBodyGetPosition", "cpBodyGetVelocity",
 #: Length of the loop's output: 6 summary values, 6 state values of 6 bodies, and the
 #: 3 bound figures (PlanarRover.bound_figures).
 OUT_SIZE = 6 + 6 * 6 + 3
-#: Load values per wheel: the 15 of the load and its Jacobian, the expansion point (4).
-STATION_SIZE = 22
+#: Load values per wheel: the 15 of the load and its Jacobian, the expansion point (4),
+#: the soil's law (rover_substeps.c STATION_SIZE).
+STATION_SIZE = LOAD_SIZE + 4 + SOIL_LAW_SIZE
 
 
 class Core(ctypes.Structure):

@@ -41,8 +41,9 @@ typedef struct {
 } Core;
 
 /* per wheel: the 15 load values, then the expansion point z0, vx0, vz0, omega0, then
- * the soil's two-slope law kz_unload, kz_yield, yield_dz */
-enum { STATION_SIZE = 22 };
+ * the soil's law (SOIL_LAW_SIZE: the two-slope law kz_unload, kz_yield, yield_dz, then
+ * the mobilisation's) */
+enum { STATION_SIZE = LOAD_SIZE + 4 + SOIL_LAW_SIZE };
 enum { MOUNTS = 4 }; /* rover_planar.mounts.MOUNTS */
 
 /* rover_planar.multibody.PlanarRover.bound_figures: the largest body speed, the largest
@@ -69,8 +70,9 @@ static void bound_figures(const Core* c, const double* s, double* figures) {
 }
 
 /*
- * n internal steps of dt under the 3 x 19 load values (wheel order front, middle, rear):
- * the 15 load values and the expansion point (z0, vx0, vz0, omega0) of each wheel.
+ * n internal steps of dt under the 3 x STATION_SIZE load values (wheel order front,
+ * middle, rear): the 15 load values, the expansion point (z0, vx0, vz0, omega0) and the
+ * soil's law of each wheel.
  * integral[3]: the motors' integrals, updated. out[0..5]: chassis vz at the start and at
  * the end, the signed internal-step acceleration of largest magnitude, and the sums of
  * the three drive torques; out[6 + 6 k ...]: x, y, vx, vy, angle, spin of body k after
@@ -83,12 +85,16 @@ void rover_substeps(const Core* c, const double* loads, double* integral, double
     static const int slot[3] = {0, 1, 1};
     double z0[3], vx0[3], vz0[3], spin0[3];
     double lowest[3] = {0.0, 0.0, 0.0};  /* per wheel, the lowest dz reached in the step */
+    double law[3][THRUST_LAW_SIZE];      /* per wheel, thrust_law's values */
+    const double* thrust[3];
     for (int i = 0; i < 3; ++i) {
         const double* origin = loads + STATION_SIZE * i + LOAD_SIZE;
         z0[i] = origin[0];
         vx0[i] = origin[1];
         vz0[i] = origin[2];
         spin0[i] = -origin[3];
+        thrust[i] = thrust_law(origin + 4, origin[1], origin[2], origin[3], law[i])
+                    ? law[i] : NULL;
     }
     double vc_start = c->get_velocity(chassis).y, vc = vc_start;
     double peak = 0.0, sum[3] = {0.0, 0.0, 0.0};
@@ -104,7 +110,7 @@ void rover_substeps(const Core* c, const double* loads, double* integral, double
             double slope = wheel_load(loads + STATION_SIZE * i, dz,
                                       v.x - vx0[i], v.y - vz0[i], spin0[i] - spin,
                                       loads + STATION_SIZE * i + LOAD_SIZE + 4,
-                                      lowest[i], &fx, &fz, &my);
+                                      lowest[i], thrust[i], &fx, &fz, &my);
             if (dz < lowest[i]) lowest[i] = dz;
             tau[i] = motor(&c->gains, &integral[i], omega_ref, link_spin[slot[i]] - spin, &my,
                            slope, dt);

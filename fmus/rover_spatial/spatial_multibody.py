@@ -4,8 +4,9 @@ of the co-simulation interface.
 The model is spatial_model's (both sides of rover_planar, a differential between the
 rockers). Each wheel gets, per communication step, the load values rover_planar gets
 (the contract of docs/architecture.md: force, moment, their Jacobian in the wheel state,
-the expansion point and the soil's two-slope law), applied inside every internal step by
-the same first-order expansion (wheel_load.linearized_wheel_load, one shared module) and
+the expansion point and the soil's law, two-slope and the thrust's mobilisation), applied
+inside every internal step by the same expansion (wheel_load.linearized_wheel_load, one
+shared module) and
 the same motors (drive.WheelSpeedPI: PI on the wheel's spin relative to its link, the
 soil moment's slope implicit; drive.VehicleSpeedPI on the chassis forward speed), and
 with them the lateral soil force (wheel_soil.lateral) by its own first-order expansion
@@ -48,16 +49,17 @@ from rover_spatial.fmi_support import load_compiled
 from rover_spatial.rover_types import StepSummary
 from rover_spatial.spatial_model import (DEFAULT_CHASSIS_WIDTH, DEFAULT_TRACK, SIDES,
                                          WHEEL_NAMES, model_xml)
-from rover_spatial.wheel_load import (LOAD_SIZE, MIN_INTERNAL_STEP, linearized_wheel_load,
-                                      stable_internal_step, substep_count)
+from rover_spatial.wheel_load import (LOAD_SIZE, MIN_INTERNAL_STEP, SOIL_LAW_SIZE,
+                                      linearized_wheel_load, stable_internal_step,
+                                      substep_count, thrust_law)
 
 #: Speed bound [m/s] (rover_planar.multibody.SPEED_LIMIT: 90 times 200 m/h).
 SPEED_LIMIT = 5.0
 #: Load values per wheel: the contract's 15, the expansion point (z0, vx0, vz0,
-#: omega0), the two-slope law (kz_unload, kz_yield, yield_dz), then the lateral force
-#: Fy, its Jacobian dFy/dz, dFy/dvx, dFy/dvz, dFy/dvy and the lateral velocity vy0 it
-#: was evaluated at (wheel_soil.lateral).
-PLANAR_VALUES = LOAD_SIZE + 7
+#: omega0), the soil's law (wheel_load.SOIL_LAW_SIZE: the two-slope law and the
+#: mobilisation's), then the lateral force Fy, its Jacobian dFy/dz, dFy/dvx, dFy/dvz,
+#: dFy/dvy and the lateral velocity vy0 it was evaluated at (wheel_soil.lateral).
+PLANAR_VALUES = LOAD_SIZE + 4 + SOIL_LAW_SIZE
 LOAD_VALUES = PLANAR_VALUES + 6
 #: Default heading gain k_psi [1/s] (module docstring): our choice.
 DEFAULT_HEADING_GAIN = 1.0
@@ -475,9 +477,10 @@ class SpatialRover:
         model, data = self.model, self.data
         stations = []
         for k, values in enumerate(loads):
+            origin, soil = values[LOAD_SIZE:LOAD_SIZE + 4], values[LOAD_SIZE + 4:PLANAR_VALUES]
             stations.append((self._wheels[k], self._wheel_dof[k], self.controllers[k].step,
-                             omega_refs[k], values[:LOAD_SIZE], values[LOAD_SIZE:LOAD_SIZE + 4],
-                             values[LOAD_SIZE + 4:PLANAR_VALUES],
+                             omega_refs[k], values[:LOAD_SIZE], origin, soil,
+                             thrust_law(soil, *origin[1:]),
                              values[PLANAR_VALUES:PLANAR_VALUES + 5], values[-1]))
         lowest = [0.0] * len(WHEEL_NAMES)
         sums = [0.0] * len(WHEEL_NAMES)
@@ -486,7 +489,7 @@ class SpatialRover:
         peak = 0.0
         for _ in range(n):
             mujoco.mj_step1(model, data)
-            for k, (wheel, dof, drive, omega_ref, load, origin, soil, lateral,
+            for k, (wheel, dof, drive, omega_ref, load, origin, soil, thrust, lateral,
                     vy0) in enumerate(stations):
                 z0, vx0, vz0, omega0 = origin
                 mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, wheel,
@@ -500,7 +503,7 @@ class SpatialRover:
                 vz = float(velocity[5])
                 dz = float(data.xpos[wheel, 2]) - z0
                 fx, fz, my, slope = linearized_wheel_load(
-                    load, dz, vx - vx0, vz - vz0, spin - omega0, soil, lowest[k])
+                    load, dz, vx - vx0, vz - vz0, spin - omega0, soil, lowest[k], thrust)
                 fy = (0.0 if fx == fz == my == slope == 0.0 else
                       lateral_wheel_load(lateral, dz, vx - vx0, vz - vz0, vy - vy0))
                 if dz < lowest[k]:

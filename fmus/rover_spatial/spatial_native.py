@@ -15,11 +15,13 @@ from pathlib import Path
 
 import mujoco
 
+from rover_spatial.wheel_load import LOAD_SIZE, SOIL_LAW_SIZE
+
 #: The compiled internal steps, next to this module.
 LIBRARY = Path(__file__).with_name("spatial_substeps.so")
 #: Wheels, load values per wheel, results (spatial_substeps.c: WHEELS, LOAD_VALUES, out).
 WHEELS = 6
-LOAD_VALUES = 28
+LOAD_VALUES = LOAD_SIZE + 4 + SOIL_LAW_SIZE + 6
 RESULTS = 3 + WHEELS
 #: Mount points (spatial_substeps.c MOUNTS; spatial_multibody.MOUNTS).
 MOUNTS = 4

@@ -17,7 +17,8 @@
 
 #include "rover_loads.h"
 
-enum { WHEELS = 6, PLANAR_VALUES = 22, LOAD_VALUES = 28, MOUNTS = 4 };
+enum { WHEELS = 6, PLANAR_VALUES = LOAD_SIZE + 4 + SOIL_LAW_SIZE,
+       LOAD_VALUES = PLANAR_VALUES + 6, MOUNTS = 4 };
 
 /* Mirrors rover_spatial.spatial_multibody.NativeCore (ctypes). */
 typedef struct {
@@ -83,7 +84,7 @@ static void wheel_frame(const NativeCore* c, long w, double* a, double* f, doubl
 
 /*
  * n internal steps of dt: loads (WHEELS x LOAD_VALUES: the contract's 15, z0, vx0, vz0,
- * omega0, the two-slope law, then Fy, dFy/dz, dFy/dvx, dFy/dvz, dFy/dvy, vy0),
+ * omega0, the soil's law, then Fy, dFy/dz, dFy/dvx, dFy/dvz, dFy/dvy, vy0),
  * omega_ref (per wheel), integral (per wheel, updated). out: chassis vz at the start and
  * the end, the signed peak internal-step acceleration, the sums of the six drive torques.
  */
@@ -92,6 +93,13 @@ void spatial_substeps(const NativeCore* c, const double* loads, const double* om
     double lowest[WHEELS] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
     double sums[WHEELS] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
     double velocity[6];
+    double law[WHEELS][THRUST_LAW_SIZE];  /* per wheel, thrust_law's values */
+    const double* thrust[WHEELS];
+    for (int k = 0; k < WHEELS; ++k) {
+        const double* origin = loads + LOAD_VALUES * k + LOAD_SIZE;
+        thrust[k] = thrust_law(origin + 4, origin[1], origin[2], origin[3], law[k])
+                    ? law[k] : NULL;
+    }
     double vc_start = c->qvel[2], vc = vc_start, peak = 0.0;
     for (long step = 0; step < n; ++step) {
         c->step1(c->model, c->data);
@@ -111,7 +119,8 @@ void spatial_substeps(const NativeCore* c, const double* loads, const double* om
             double dz = c->xpos[3 * w + 2] - origin[0];
             double fx, fz, my;
             double slope = wheel_load(load, dz, vx - origin[1], vz - origin[2],
-                                      spin - origin[3], soil, lowest[k], &fx, &fz, &my);
+                                      spin - origin[3], soil, lowest[k], thrust[k], &fx,
+                                      &fz, &my);
             double fy = 0.0;
             if (!(fx == 0.0 && fz == 0.0 && my == 0.0 && slope == 0.0))
                 fy = lateral[0] + lateral[1] * dz + lateral[2] * (vx - origin[1])

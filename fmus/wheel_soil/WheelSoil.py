@@ -109,6 +109,12 @@ STEP_INPUTS = (MODEL_INPUTS + ("wheel.x",) + tuple(name for name, *_ in LEAD)
 ORIGIN = tuple((f"origin.{key}", f"wheel.{key}", unit,
                 f"wheel.{key} the forces and their Jacobian were evaluated at")
                for key, unit in (("z", "m"), ("vx", "m/s"), ("vz", "m/s"), ("omega", "rad/s")))
+#: The ground slope the outputs were evaluated at (ground.slope), given back with them for
+#: the rover's slip (its slope0; wheel_load.linearized_wheel_load).
+SLOPE_ORIGIN = ("origin.slope", "ground.slope", "rad",
+                "ground.slope the forces and their Jacobian were evaluated at")
+#: The slip regularisation speed slip_v_min as an output, for the rover's slip (its v_min).
+V_MIN = "mobilisation.v_min"
 
 #: The output of the model's state s_f, written after each step.
 SINKAGE_SLIP = "slip_sinkage.slip"
@@ -165,6 +171,12 @@ OUTPUTS = (
     ("yield.dz", "yield_offset", "m",
      "change of wheel.z that presses the soil to the depth it remembers (<= 0; 0: the "
      "wheel presses plastically; the rover's yield_dz)"),
+    ("mobilisation.friction_gain", "friction_gain", "1",
+     "a_F = l / interface_K: the gain of the slip over which thrust_max.friction mobilises "
+     "(the rover's a_friction; 0 without load)"),
+    ("mobilisation.rest_gain", "rest_gain", "1",
+     "a_R = l / soil.K: the gain of the slip over which the rest of thrust_max.total "
+     "mobilises (the rover's a_rest; 0 without load)"),
 )
 #: The partial derivatives among the outputs: {output: {wheel state: (sign, output that
 #: is sign x d output / d wheel.<state>)}} (stiffness is -dFz/dz, damping -dFz/dvz).
@@ -250,8 +262,10 @@ class WheelSoil(LunarSlave):
         self.output(LATERAL_ORIGIN, unit="m/s", depends=(LATERAL_INPUT[0],),
                     description="wheel.vy the lateral force and its Jacobian were "
                                 "evaluated at (the spatial rover's vy0)")
-        for name, source, unit, description in ORIGIN:
+        for name, source, unit, description in ORIGIN + (SLOPE_ORIGIN,):
             self.output(name, unit=unit, description=description, depends=(source,))
+        self.output(V_MIN, unit="m/s", depends=(),
+                    description="slip_v_min, for the rover's slip law (its v_min)")
         self.output(SINKAGE_SLIP, unit="1", description=(
             "the state s_f: the slip the soil under the wheel was worked at, which sets the "
             f"slip-sinkage exponent; relaxes towards min(|slip|, {FITTED_SLIP:g}) over a "
@@ -316,6 +330,7 @@ class WheelSoil(LunarSlave):
 
     def setup(self):
         self.build()
+        self._values[V_MIN] = self["slip_v_min"]
         self._stepped = False
         self.sinkage_slip = self["slip_sinkage.initial"]
         self._values[SINKAGE_SLIP] = self.sinkage_slip
@@ -367,6 +382,7 @@ class WheelSoil(LunarSlave):
                    + [(first + results + 5 + k, name) for k, name in enumerate(LATERAL_NAMES)]
                    + list(enumerate(self._origin_names))
                    + [(STEP_INPUTS.index("wheel.x"), "track.x"),
+                      (STEP_INPUTS.index(SLOPE_ORIGIN[1]), SLOPE_ORIGIN[0]),
                       (STEP_INPUTS.index(LATERAL_INPUT[0]), LATERAL_ORIGIN)])
 
         def pull():
@@ -472,6 +488,7 @@ class WheelSoil(LunarSlave):
         values.update(zip(self._written, results + state[:4]))
         values.update(zip(LATERAL_NAMES, self._lateral(state, results)))
         values[LATERAL_ORIGIN] = values[LATERAL_INPUT[0]]
+        values[SLOPE_ORIGIN[0]] = slope
 
     def _lateral(self, state, results):
         """The lateral force and its Jacobian at the inputs (wheel_soil.lateral), from

@@ -1,6 +1,6 @@
 """Bekker-Wong terramechanics of a rigid wheel: pressure-sinkage, compaction and
-bulldozing resistance, Terzaghi bearing capacity factors, Janosi-Hanamoto shear
-mobilisation, and the plain rigid wheel used for comparison.
+bulldozing resistance, Terzaghi bearing capacity factors, and the plain rigid wheel used
+for comparison (the Janosi-Hanamoto shear mobilisation: wheel_soil.mobilisation).
 
 All functions take and return plain floats (they run in the per-step hot path).
 
@@ -11,9 +11,7 @@ References
 .. [2] J. Y. Wong, Theory of Ground Vehicles, 4th ed., Wiley, 2008, chapter 2.
 .. [3] Z. Q. Li, L. K. Bingham, NASA White Paper: Terramechanics for LTV Modeling and
    Simulation, 2022, NTRS 20220010732.
-.. [4] Z. Janosi, B. Hanamoto, The analytical determination of drawbar pull as a
-   function of slip for tracked vehicles in deformable soils, 1st ISTVS conference, 1961.
-.. [5] K. Terzaghi, Theoretical Soil Mechanics, Wiley, 1943; D. P. Coduto, Foundation
+.. [4] K. Terzaghi, Theoretical Soil Mechanics, Wiley, 1943; D. P. Coduto, Foundation
    Design, 2nd ed., Prentice Hall, 2001 (closed-form fit of Terzaghi's N_gamma).
 """
 import math
@@ -151,8 +149,8 @@ def terzaghi_factors(phi):
     """Terzaghi bearing capacity factors Nq, Nc and N_gamma.
 
     Nq = exp((3 pi/2 - phi) tan phi) / (2 cos^2(pi/4 + phi/2)) and
-    Nc = (Nq - 1) cot phi (Terzaghi [5]_). N_gamma has no closed form in Terzaghi's
-    work; this uses Coduto's fit of Terzaghi's values [5]_,
+    Nc = (Nq - 1) cot phi (Terzaghi [4]_). N_gamma has no closed form in Terzaghi's
+    work; this uses Coduto's fit of Terzaghi's values [4]_,
     N_gamma = 2 (Nq + 1) tan phi / (1 + 0.4 sin 4 phi), the variant behind the lunar
     values of the NASA LTV white paper [3]_ (phi = 33 deg: Nq 32.23, Nc 48.09,
     N_gamma 33.27).
@@ -275,31 +273,6 @@ def bulldozing_resistance(sinkage, width, diameter, terms):
     return value, rate
 
 
-def janosi_mobilisation(shear_ratio):
-    """Fraction of the maximum thrust mobilised over a contact of length l at slip s.
-
-    J = F / F_max = 1 - K/(s l) (1 - exp(-s l / K)), the Janosi-Hanamoto shear law
-    tau = tau_max (1 - exp(-j/K)) integrated over a contact whose shear displacement
-    grows linearly to j = s l at its rear [4]_ [2]_. Below x = s l / K = 1e-3 the
-    series J = x/2 - x^2/6 + x^3/24 is used (the closed form loses digits there).
-
-    Parameters
-    ----------
-    shear_ratio : float
-        x = s l / K [1], >= 0 (use |s| for braking; the sign is applied by the caller).
-
-    Returns
-    -------
-    fraction : float
-        J in [0, 1), increasing in x, tending to 1 for x -> infinity [1].
-    rate : float
-        dJ/dx = (1 - e^-x (1 + x)) / x^2 [1].
-    """
-    x = shear_ratio
-    if x < 1e-3:
-        return x * (0.5 - x * (1.0 / 6.0 - x / 24.0)), 0.5 - x * (1.0 / 3.0 - x / 8.0)
-    decay = math.expm1(-x)  # e^-x - 1
-    return 1.0 + decay / x, -(x * (decay + 1.0) + decay) / (x * x)
 
 
 def rigid_wheel_thrust_max(load, soil, width, length):

@@ -39,12 +39,13 @@ from collections import namedtuple
 from wheel_soil import soil_native
 from wheel_soil.fmi_support import load_compiled
 from wheel_soil.bekker import (bulldozing_resistance, bulldozing_terms, contact_length,
-                               janosi_mobilisation, normal_force, pressure_modulus)
+                               normal_force, pressure_modulus)
 from wheel_soil.coulomb import along_ground_factor, passive_coefficient
 from wheel_soil.geometry import check_wheel, engagement, tread
 from wheel_soil.interaction import (DING_2011, FITTED_SLIP, check_interaction,
                                     relaxed_slip, sinkage_exponent, slip_growth)
-from wheel_soil.kinematics import rolling_direction, slip, thrust_sign
+from wheel_soil.kinematics import rolling_direction, thrust_sign
+from wheel_soil.mobilisation import janosi_mobilisation, slip
 from wheel_soil.soil_memory import (DEFAULT as DEFAULT_RELOADING, check_reloading,
                                     own_memory, reloaded_load, remaining_compaction,
                                     rut_floor)
@@ -60,7 +61,7 @@ ContactForces = namedtuple("ContactForces", (
     "normal_force", "thrust", "thrust_passive", "thrust_shear", "thrust_friction",
     "thrust_max", "resistance_compaction", "resistance_bulldozing", "drawbar_pull", "contact_radius",
     "memory_depth", "memory_pressure", "rut_floor", "unload_stiffness", "yield_stiffness",
-    "yield_offset"))
+    "yield_offset", "friction_gain", "rest_gain"))
 ContactForces.__doc__ = """Soil forces on the wheel, their linearization and breakdown.
 
 force_x, force_z : soil force on the wheel centre, world axes [N]
@@ -74,7 +75,7 @@ dmy_dz, dmy_dvx, dmy_dvz, dmy_domega : dMy/dz [N], dMy/dvx, dMy/dvz [N.s],
     dMy/domega [N.m.s/rad]
 sinkage : depth of the lowest vane tip below the ground along its normal [m];
     negative: clearance between that tip and the ground
-slip : longitudinal slip [1] (kinematics.slip)
+slip : longitudinal slip [1] (mobilisation.slip)
 normal_force : soil reaction along the ground normal [N]
 thrust : mobilised vane thrust along the ground tangent [N]
 thrust_passive, thrust_shear, thrust_friction : parts of the vane mechanism [N]
@@ -95,6 +96,10 @@ unload_stiffness, yield_stiffness, yield_offset : the soil's two-slope law about
     that depth [m] (<= 0; 0 where the wheel presses plastically), each slope times the
     damping factor and turned into world z; all 0 without load and without the memory
     (the rover then uses stiffness both ways)
+friction_gain, rest_gain : the gains a_F = l / K_i and a_R = l / K of the contact length
+    l over which thrust_friction and the rest of thrust_max mobilise with the slip
+    (mobilisation.mobilised_thrust), for the rover inside the step (wheel_load); 0
+    without load
 """
 
 
@@ -126,7 +131,7 @@ class WheelSoilModel:
         Hunt-Crossley damping coefficient c_d of the normal force [s/m], >= 0: the
         normal force is the Bekker force times (1 + c_d dz/dt).
     v_min : float
-        Slip regularisation speed [m/s], > 0 (kinematics.slip).
+        Slip regularisation speed [m/s], > 0 (mobilisation.slip).
     include_bulldozing : bool
         Include Bekker's bulldozing resistance (default False; readme.md, "Bulldozing":
         Apostolopoulos (2001) neglects it for sinkage/diameter below 0.06, and this
@@ -384,7 +389,7 @@ class WheelSoilModel:
             floor = rut_floor(rut_depth, rut_pressure, reloading)
         if sinkage <= 0.0:
             return ContactForces(*NO_LOAD, sinkage, s, *NO_BREAKDOWN, contact, depth,
-                                 pressure, floor, 0.0, 0.0, 0.0)
+                                 pressure, floor, 0.0, 0.0, 0.0, 0.0, 0.0)
         if sinkage >= radius:
             raise SinkageOutOfRange(
                 f"sinkage {sinkage:g} m reaches the wheel radius {radius:g} m "
@@ -414,7 +419,7 @@ class WheelSoilModel:
                 circle, depth, rut_floor(depth, pressure, reloading), at_depth)
             if static == 0.0:  # above the rebounded floor: no load
                 return ContactForces(*NO_LOAD, sinkage, s, *NO_BREAKDOWN, contact, depth,
-                                     pressure, floor, 0.0, 0.0, 0.0)
+                                     pressure, floor, 0.0, 0.0, 0.0, 0.0, 0.0)
             unload = dstatic_dz
             yielding = (exponent + 0.5) * at_depth / remembered
             reach = depth - circle
@@ -509,4 +514,4 @@ class WheelSoilModel:
             dmy_dz, dmy_dvx, dmy_dvz, dmy_dw, sinkage, s, normal, thrust, passive, shear,
             friction, peak, direction * compaction,
             direction * bulldozing, pull, contact, depth, pressure, floor, unload, yielding,
-            reach)
+            reach, length / interface_k, length / soil.K)

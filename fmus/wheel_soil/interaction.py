@@ -29,7 +29,7 @@ before and after):
    thrust, mobilises over the soil's Janosi-Hanamoto modulus K, measured with a
    grousered shear plate, which is the same mechanism [5]_. The thrust is therefore
    T = F_m J(|s| l / K_i) + (F_max - F_m) J(|s| l / K), F_m = mu_m N, J the Janosi
-   mobilisation over the contact (bekker.janosi_mobilisation). The issue's other
+   mobilisation over the contact (mobilisation.janosi_mobilisation). The issue's other
    candidate, the lug passive thrust mobilised over a short displacement as well, was
    tried and fits worse (docs/validation.md).
 

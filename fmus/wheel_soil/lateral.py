@@ -6,7 +6,7 @@ tau_y = (c + sigma tan phi) (1 - exp(-j_y / K_y)) grows with the lateral shear
 displacement j_y, which rises from the entry of the patch to j_y = l tan(beta) at its
 rear (their eq. 19 with the wheel's travel over the patch l, beta the slip angle,
 tan(beta) = v_y / v_t); integrated over a patch of length l and width b, as
-bekker.janosi_mobilisation integrates the longitudinal shear [2]_:
+mobilisation.janosi_mobilisation integrates the longitudinal shear [2]_:
 
     F_y = -sign(v_y) (c b l + N tan phi) J(l |v_y| / (K max(|v_t|, v_min)))
 
@@ -15,7 +15,7 @@ the soil's cohesion and friction angle, K its shear deformation modulus (K_y = K
 as Ishigami et al. take it), l the contact length (bekker.contact_length of the
 sinkage), b the wheel width, v_y the wheel centre's lateral velocity (along its axle),
 v_t its speed along the ground tangent, v_min the slip's regularisation
-(kinematics.slip). J(x) is x/2 near 0, so the force is a lateral damping
+(mobilisation.slip). J(x) is x/2 near 0, so the force is a lateral damping
 (c b l + N tan phi) l / (2 K v_t) through v_y = 0 and saturates at the shear strength
 of the patch.
 
@@ -45,7 +45,8 @@ References
 """
 import math
 
-from wheel_soil.bekker import contact_length, janosi_mobilisation
+from wheel_soil.bekker import contact_length
+from wheel_soil.mobilisation import janosi_mobilisation
 
 #: Names of lateral_force's results, as WheelSoil's outputs.
 OUTPUTS = ("force.y", "dFy_dz", "dFy_dvx", "dFy_dvz", "dFy_dvy")

@@ -9,9 +9,10 @@ load, means over a vane pitch) is ``cosim.single_wheel.steady_state``.
 from collections import namedtuple
 
 from wheel_soil.bekker import (bulldozing_resistance, bulldozing_terms,
-                               compaction_resistance, contact_length, janosi_mobilisation,
+                               compaction_resistance, contact_length,
                                rigid_wheel_thrust_max, static_sinkage)
 from wheel_soil.contact import WheelSoilModel
+from wheel_soil.mobilisation import janosi_mobilisation
 
 #: Travel speed of the steady-state evaluations: the paper's 200 m/h [m/s].
 SPEED = 200.0 / 3600.0

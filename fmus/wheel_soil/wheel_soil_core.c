@@ -2,8 +2,9 @@
  * wheel_soil.contact.WheelSoilModel.evaluate, compiled.
  *
  * The same chain as the Python method and its helpers (geometry.engagement,
- * kinematics.slip, rolling_direction and thrust_sign, bekker.normal_force,
- * contact_length, compaction_resistance, bulldozing_resistance and janosi_mobilisation,
+ * mobilisation.slip and janosi_mobilisation (mobilisation.h), kinematics.rolling_direction
+ * and thrust_sign, bekker.normal_force, contact_length, compaction_resistance and
+ * bulldozing_resistance,
  * interaction.sinkage_exponent, vane_thrust and coulomb.passive_force_per_width,
  * soil_memory.own_memory, rut_floor, reloaded_load, remaining_compaction and Trace),
  * operation for operation and in the
@@ -13,6 +14,8 @@
  * (no fused multiply-add: Python rounds every product).
  */
 #include <math.h>
+
+#include "mobilisation.h"
 
 /* Mirrors wheel_soil.soil_native.Core (ctypes): the plain-float copies that
  * WheelSoilModel keeps for its per-step code. */
@@ -38,7 +41,7 @@ typedef struct {
     double* trace_pressure;
 } Core;
 
-enum { OUT_SIZE = 33, STATE_SIZE = 12 };
+enum { OUT_SIZE = 35, STATE_SIZE = 12 };
 
 /* soil_memory.own_memory */
 static double own_memory(double depth, double travel, double radius) {
@@ -210,41 +213,6 @@ static void engagement(const Core* p, double angle, double slope, double clearan
     }
     e[0] = reach; e[1] = rate; e[2] = sum_h; e[3] = sum_h2; e[4] = max_h; e[5] = sum_hq;
     e[6] = dsum_h; e[7] = dsum_h2; e[8] = dmax_h; e[9] = dsum_hq;
-}
-
-/* kinematics.slip: returns s, writes ds/dv_ground and ds/drolling */
-static double slip(double rolling, double ground, double v_min, double* ds_dvt,
-                   double* ds_drolling) {
-    double difference = rolling - ground;
-    if (fabs(rolling) >= fabs(ground)) {
-        if (fabs(rolling) < v_min) {
-            *ds_dvt = -1.0 / v_min;
-            *ds_drolling = 1.0 / v_min;
-            return difference / v_min;
-        }
-        *ds_dvt = -1.0 / rolling;
-        *ds_drolling = ground / (rolling * rolling);
-        return difference / rolling;
-    }
-    if (fabs(ground) < v_min) {
-        *ds_dvt = -1.0 / v_min;
-        *ds_drolling = 1.0 / v_min;
-        return difference / v_min;
-    }
-    *ds_dvt = -rolling / (ground * ground);
-    *ds_drolling = 1.0 / ground;
-    return difference / ground;
-}
-
-/* bekker.janosi_mobilisation: returns j, writes dj/dx */
-static double janosi(double x, double* dj_dx) {
-    if (x < 0.001) {
-        *dj_dx = 0.5 - x * (1.0 / 3.0 - x / 8.0);
-        return x * (0.5 - x * (1.0 / 6.0 - x / 24.0));
-    }
-    double decay = expm1(-x);
-    *dj_dx = -(x * (decay + 1.0) + decay) / (x * x);
-    return 1.0 + decay / x;
 }
 
 /* lateral.lateral_force: out = F_y, dF_y/dz, dF_y/dvx, dF_y/dvz, dF_y/dv_y */
@@ -483,6 +451,8 @@ int wheel_soil_evaluate(const Core* p, const double* state, double* out) {
     out[30] = unload;
     out[31] = yielding;
     out[32] = reach;
+    out[33] = length / interface_k;
+    out[34] = length / p->K;
     return 0;
 }
 
