@@ -1,10 +1,10 @@
 /*
  * The slip and the thrust its contact mobilises, compiled: mobilisation.slip,
- * janosi_mobilisation and mobilised_thrust (fmus/common/mobilisation.py, shared by
- * wheel_soil and the rovers), operation for operation, for the soil model's compiled twin
- * (wheel_soil/wheel_soil_core.c) and the rovers' compiled internal steps (through
- * rover_loads.h). One file, fmus/common/mobilisation.h, in each package through a
- * symlink. The physics and its sources are documented in the Python; this file adds
+ * thrust_sign, janosi_mobilisation and mobilised_thrust (fmus/common/mobilisation.py,
+ * shared by wheel_soil and the rovers), operation for operation, for the soil model's
+ * compiled twin (wheel_soil/wheel_soil_core.c) and the rovers' compiled internal steps
+ * (through rover_loads.h). One file, fmus/common/mobilisation.h, in each package through
+ * a symlink. The physics and its sources are documented in the Python; this file adds
  * nothing to them.
  */
 #ifndef MOBILISATION_H
@@ -36,6 +36,11 @@ static inline double slip(double rolling, double ground, double v_min, double* d
     return difference / ground;
 }
 
+/* mobilisation.thrust_sign */
+static inline double thrust_sign(double rolling, double ground) {
+    return copysign(1.0, rolling - ground);
+}
+
 /* mobilisation.janosi_mobilisation: returns j, writes dj/dx */
 static inline double janosi(double x, double* dj_dx) {
     if (x < 0.001) {
@@ -57,7 +62,7 @@ static inline double mobilised_thrust(double friction, double rest, double frict
     double dfast_dx, dslow_dx;
     double fast = janosi(size * friction_gain, &dfast_dx);
     double slow = janosi(size * rest_gain, &dslow_dx);
-    double sign = copysign(1.0, rolling - ground);
+    double sign = thrust_sign(rolling, ground);
     *rate = friction * friction_gain * dfast_dx + rest * rest_gain * dslow_dx;
     return sign * (friction * fast + rest * slow);
 }

@@ -18,6 +18,7 @@ References
 """
 import math
 
+
 def slip(rolling_speed, ground_speed, v_min):
     """Longitudinal slip s = (r omega - v) / v_ref and its derivatives with respect to
     v and r omega.
@@ -63,6 +64,24 @@ def slip(rolling_speed, ground_speed, v_min):
     return (difference / ground_speed, -rolling_speed / (ground_speed * ground_speed),
             1.0 / ground_speed)
 
+
+def thrust_sign(rolling_speed, ground_speed):
+    """Sign of the thrust: +1 when the rim slips backwards over the ground
+    (r omega > v), -1 when it slides forwards (braking, r omega < v).
+
+    Parameters
+    ----------
+    rolling_speed, ground_speed : float
+        r omega and v [m/s].
+
+    Returns
+    -------
+    float
+        +1.0 or -1.0 [1].
+    """
+    return math.copysign(1.0, rolling_speed - ground_speed)
+
+
 def janosi_mobilisation(shear_ratio):
     """Fraction of the maximum thrust mobilised over a contact of length l at slip s.
 
@@ -100,7 +119,8 @@ def mobilised_thrust(friction, rest, friction_gain, rest_gain, rolling_speed, gr
     the soil's K (wheel_soil.contact, readme "Interface shear"), with J the
     Janosi-Hanamoto mobilisation over the contact (:func:`janosi_mobilisation`, [3]_),
     a_F = l / K_i and a_R = l / K the gains of the contact length l, and s the slip
-    (:func:`slip`); dT/ds = F a_F J'(|s| a_F) + R a_R J'(|s| a_R).
+    (:func:`slip`), its sign :func:`thrust_sign`; dT/ds = F a_F J'(|s| a_F) + R a_R
+    J'(|s| a_R).
 
     Parameters
     ----------
@@ -132,7 +152,7 @@ def mobilised_thrust(friction, rest, friction_gain, rest_gain, rolling_speed, gr
     size = abs(s)
     fast, dfast_dx = janosi_mobilisation(size * friction_gain)
     slow, dslow_dx = janosi_mobilisation(size * rest_gain)
-    sign = math.copysign(1.0, rolling_speed - ground_speed)
+    sign = thrust_sign(rolling_speed, ground_speed)
     return (sign * (friction * fast + rest * slow),
             friction * friction_gain * dfast_dx + rest * rest_gain * dslow_dx,
             s, ds_dv, ds_drolling)

@@ -55,7 +55,8 @@ LOAD_INPUTS = (
                     "wheel {i}"),
     ("r_c", "m", "rolling contact radius of wheel {i} at z0"),
     ("slope0", "rad", "ground slope under wheel {i} the load was evaluated at"),
-    ("v_min", "m/s", "slip regularisation speed of the soil model of wheel {i} (> 0)"),
+    ("v_min", "m/s", "slip regularisation speed of the soil model of wheel {i} (>= 0; 0 "
+                     "only unconnected)"),
 )
 #: Start values of the load inputs that do not start at 0: the expansion point's height
 #: is the wheels' start height with the default initial.z; the slip regularisation speed

@@ -44,8 +44,8 @@ from wheel_soil.coulomb import along_ground_factor, passive_coefficient
 from wheel_soil.geometry import check_wheel, engagement, tread
 from wheel_soil.interaction import (DING_2011, FITTED_SLIP, check_interaction,
                                     relaxed_slip, sinkage_exponent, slip_growth)
-from wheel_soil.kinematics import rolling_direction, thrust_sign
-from wheel_soil.mobilisation import janosi_mobilisation, slip
+from wheel_soil.kinematics import rolling_direction
+from wheel_soil.mobilisation import janosi_mobilisation, slip, thrust_sign
 from wheel_soil.soil_memory import (DEFAULT as DEFAULT_RELOADING, check_reloading,
                                     own_memory, reloaded_load, remaining_compaction,
                                     rut_floor)

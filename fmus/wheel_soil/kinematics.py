@@ -1,5 +1,5 @@
-"""The fade-in of the rolling resistance at low speed and the sign of the thrust (the
-slip itself: wheel_soil.mobilisation.slip, which the rovers share).
+"""The fade-in of the rolling resistance at low speed (the slip and the sign of the
+thrust: wheel_soil.mobilisation, which the rovers share).
 """
 import math
 
@@ -31,20 +31,3 @@ def rolling_direction(ground_speed, v_min):
     if ratio < -1.0:
         return -1.0, 0.0
     return ratio, 1.0 / v_min
-
-
-def thrust_sign(rolling_speed, ground_speed):
-    """Sign of the thrust: +1 when the rim slips backwards over the ground
-    (r omega > v), -1 when it slides forwards (braking, r omega < v).
-
-    Parameters
-    ----------
-    rolling_speed, ground_speed : float
-        r omega and v [m/s].
-
-    Returns
-    -------
-    float
-        +1.0 or -1.0 [1].
-    """
-    return math.copysign(1.0, rolling_speed - ground_speed)

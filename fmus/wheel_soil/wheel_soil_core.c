@@ -2,12 +2,11 @@
  * wheel_soil.contact.WheelSoilModel.evaluate, compiled.
  *
  * The same chain as the Python method and its helpers (geometry.engagement,
- * mobilisation.slip and janosi_mobilisation (mobilisation.h), kinematics.rolling_direction
- * and thrust_sign, bekker.normal_force, contact_length, compaction_resistance and
- * bulldozing_resistance,
- * interaction.sinkage_exponent, vane_thrust and coulomb.passive_force_per_width,
- * soil_memory.own_memory, rut_floor, reloaded_load, remaining_compaction and Trace),
- * operation for operation and in the
+ * mobilisation.slip, thrust_sign and janosi_mobilisation (mobilisation.h),
+ * kinematics.rolling_direction, bekker.normal_force, contact_length,
+ * compaction_resistance and bulldozing_resistance, interaction.sinkage_exponent,
+ * vane_thrust and coulomb.passive_force_per_width, soil_memory.own_memory, rut_floor,
+ * reloaded_load, remaining_compaction and Trace), operation for operation and in the
  * same order, so that the two give bit-identical results (tested:
  * tests/test_wheel_soil_native.py). The equations and their sources are documented
  * there; this file adds nothing to them. Build: cosim/build.py, with -ffp-contract=off
@@ -362,7 +361,7 @@ int wheel_soil_evaluate(const Core* p, const double* state, double* out) {
         dpeak_dz = dshear_dz + p->capacity_ratio * dn_dz;
         dpeak_dn = p->capacity_ratio;
     }
-    double sign = copysign(1.0, rolling - v_tangent);                     /* thrust_sign */
+    double sign = thrust_sign(rolling, v_tangent);
     double interface_k = p->interface_K;
     double rest = peak - friction;
     double displacement = fabs(s) * length;
