@@ -91,7 +91,7 @@ WHEEL_FORCES = ("force.x", "force.z", "torque", "stiffness", "damping") + LOAD_J
 WHEEL_ORIGIN = ("origin.z", "origin.vx", "origin.vz", "origin.omega", "unload.stiffness",
                 "yield.stiffness", "yield.dz", "thrust_max.friction", "thrust_max.total",
                 "mobilisation.friction_gain", "mobilisation.rest_gain", "contact_radius",
-                "origin.slope", "mobilisation.v_min")
+                "origin.slope", "mobilisation.v_min", "floor.dz")
 #: What a wheel leaves in the soil (its outputs) and the inputs of the wheel behind they
 #: connect to, in the same order: wheel i -> wheel i + 1 (docs/architecture.md, "The
 #: soil remembers").
@@ -100,7 +100,8 @@ WHEEL_LEAD = ("lead.x", "lead.sinkage", "lead.pressure")
 #: The rover inputs WHEEL_FORCES + WHEEL_ORIGIN connect to, per wheel, in the same order.
 ROVER_LOADS = (("Fx", "Fz", "My", "kz", "cz") + LOAD_JACOBIAN
                + ("z0", "vx0", "vz0", "omega0", "kz_unload", "kz_yield", "yield_dz",
-                  "T_friction", "T_max", "a_friction", "a_rest", "r_c", "slope0", "v_min"))
+                  "T_friction", "T_max", "a_friction", "a_rest", "r_c", "slope0", "v_min",
+                  "floor_dz"))
 WHEEL_RECORD = WHEEL_FORCES + ("sinkage", "slip", "normal_force", "thrust",
                                "resistance.compaction", "resistance.bulldozing",
                                "drawbar_pull", "contact_radius", "rut.floor",

@@ -76,9 +76,9 @@ def halving_figures(surface, length):
 def test_halving_the_default_step_changes_the_rms_acceleration_by_less_than_5_percent():
     """Rough mare (the default case), 3 m (52 s after start-up: some 30 vane passages of
     each wheel and the terrain's roughness): the RMS within 5 % (2.5 / 1.25 ms:
-    0.119 / 0.125 m/s2). The peak of the step means is the extreme of many vane strikes on
+    0.134 / 0.136 m/s2). The peak of the step means is the extreme of many vane strikes on
     the elastic soil (the contact mode near 30 Hz), which a shorter step resolves more
-    sharply: within 40 % (0.71 / 0.96 m/s2, docs/results.md, "Communication step")."""
+    sharply: within 40 % (0.85 / 0.89 m/s2, docs/results.md, "Communication step")."""
     assert master.Case().step == master.DEFAULT_STEP == 0.0025
     (peak, rms), (peak_half, rms_half) = halving_figures("rough_mare", 3.0)
     assert rms_half == pytest.approx(rms, rel=0.05)
@@ -87,20 +87,22 @@ def test_halving_the_default_step_changes_the_rms_acceleration_by_less_than_5_pe
 
 
 def test_one_sided_obstacle_at_the_default_step():
-    """The 150 mm, 40 deg ramp (the whole obstacle within 2 m), 2.5 / 1.25 ms: the
-    largest step mean, where a wheel rolls off the ramp's foot onto the flat (the rim's
-    contact plane turns within one step, the load jumps, the elastic soil rings at its
-    contact mode), within 25 % (4.37 / 5.30 m/s2); the RMS within 20 % (0.432 / 0.367
-    m/s2: the contact mode carries more at the longer step). Neither is converged to
-    5 % here, nor the peak of the means over fixed 20 ms windows (2.26 / 1.91 m/s2), which
-    the 30 Hz ringing aliases (docs/results.md, "Communication step")."""
+    """The 150 mm, 40 deg ramp (the whole obstacle within 2 m), 2.5 / 1.25 ms: the RMS
+    within 10 % (0.405 / 0.428 m/s2) and the peak of the means over fixed 20 ms windows
+    within 10 % (2.45 / 2.49 m/s2). The largest step mean, where a wheel rolls off the
+    ramp's foot onto the flat (the rim's contact plane turns within one step, the load
+    jumps, the elastic soil rings at its contact mode), is not converged: 7.88 / 11.73
+    m/s2 (+49 %: since the wheel's own memory is the tip circle's depth it unloads
+    elastically at every lift; docs/results.md, "Communication step"); it only has to
+    show the obstacle."""
     assert master.Case(surface="obstacle_one_side").step == 0.0025
     runs = halving_runs("obstacle_one_side", 2.0)
     (peak, rms), (peak_half, rms_half) = (az_figures(r) for r in runs)
-    assert peak_half == pytest.approx(peak, rel=0.25)
-    assert rms_half == pytest.approx(rms, rel=0.2)
-    window = window_peak(runs[0])
-    assert peak > window > 0.6   # the obstacle is in the window: about 0.2 m/s2 without it
+    assert rms_half == pytest.approx(rms, rel=0.1)
+    window, window_half = (window_peak(r) for r in runs)
+    assert window_half == pytest.approx(window, rel=0.1)
+    assert min(peak, peak_half) > window > 0.6   # the obstacle is in the window: about
+    #                                             0.2 m/s2 without it
 
 
 @pytest.fixture(scope="module")

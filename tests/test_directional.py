@@ -59,11 +59,20 @@ class Slave:
         self.instance.close()
 
 
-@pytest.fixture
-def wheel():
+#: After the first step the soil remembers the depth the wheel pressed it to, and the
+#: wheel stands at that frontier, where the load's slope in wheel.z changes from the
+#: elastic to the plastic one (a central difference would straddle it): the derivatives
+#: are checked 20 um below it (pressing the soil further, the plastic branch) and 20 um
+#: above it (on the elastic reloading line, within the soil's rebound of about 50 um).
+BRANCHES = {"plastic": -2e-5, "elastic": 2e-5}
+
+
+@pytest.fixture(params=sorted(BRANCHES))
+def wheel(request):
     slave = Slave("WheelSoil", WHEEL_STATE)
     slave.fmu.exitInitializationMode()
     slave.fmu.doStep(0.0, 0.01)
+    slave.set({"wheel.z": WHEEL_STATE["wheel.z"] + BRANCHES[request.param]})
     yield slave
     slave.close()
 

@@ -85,7 +85,8 @@ def test_the_outputs_give_the_soil_models_own_thrust(s):
 def soil_law(f):
     """The SOIL_LAW_SIZE values the rover gets from the model's outputs ``f``."""
     return (f.unload_stiffness, f.yield_stiffness, f.yield_offset, f.thrust_friction,
-            f.thrust_max, f.friction_gain, f.rest_gain, f.contact_radius, 0.0, V_MIN)
+            f.thrust_max, f.friction_gain, f.rest_gain, f.contact_radius, 0.0, V_MIN,
+            f.floor_offset)
 
 
 def rover_fx_my(f, omega0, omega, law):

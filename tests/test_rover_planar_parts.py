@@ -9,7 +9,8 @@ from rover_planar.drive import VehicleSpeedPI, WheelSpeedPI
 from rover_planar.linkage import Linkage, box_pitch_inertia, two_bar_link
 from rover_planar.multibody import PlanarRover
 from rover_planar.rover_types import Drive, MassModel
-from rover_planar.wheel_load import MIN_INTERNAL_STEP, linearized_wheel_load, substep_count
+from rover_planar.wheel_load import (LOAD_SIZE, MIN_INTERNAL_STEP, linearized_wheel_load,
+                                     substep_count)
 
 DEFAULT_LINKAGE = dict(wheel_radius=0.15, rocker_front=0.5, rocker_rear=0.25,
                        rocker_pivot_height=0.25, bogie_front=0.25, bogie_rear=0.25,
@@ -277,6 +278,17 @@ def test_wheel_load_follows_the_soils_two_slope_law():
         pytest.approx(30.0 + 5e3 * 8e-5)
     # without the law, the one slope both ways
     assert linearized_wheel_load(load, -1e-4, 0.0, 0.0, 0.0)[1] == pytest.approx(70.0)
+    # lifted 30 um above the rebounded floor, no load at z0: nothing above the floor, the
+    # elastic line from it, the plastic beyond the depth remembered (100 um down)
+    lifted = (0.0,) * LOAD_SIZE
+    below = (5e5, 5e3, -1e-4) + (0.0,) * 7 + (-3e-5,)
+    assert linearized_wheel_load(lifted, -1e-5, 0.0, 0.0, 0.0, below, -1e-5) == (0.0,) * 4
+    assert linearized_wheel_load(lifted, -5e-5, 0.0, 0.0, 0.0, below, -5e-5)[1] == \
+        pytest.approx(5e5 * 2e-5)
+    assert linearized_wheel_load(lifted, -1.2e-4, 0.0, 0.0, 0.0, below, -1.2e-4)[1] == \
+        pytest.approx(5e5 * 7e-5 + 5e3 * 2e-5)
+    assert linearized_wheel_load(lifted, -5e-5, 0.0, 0.0, 0.0, below, -1.2e-4)[1] == \
+        pytest.approx(5e5 * 7e-5 + 5e3 * 2e-5 - 5e5 * 7e-5)    # risen 70 um from there
 
 
 def test_wheel_load_with_zero_linearization_is_a_zero_order_hold():

@@ -217,14 +217,16 @@ def test_thrust_stays_within_the_soil_capacity_at_every_slip(fmu):
     below 0.85 W and the drawbar pull below 0.8 W at every slip up to 0.8 and every
     rotation angle over a vane pitch (before the load was counted once over the vanes,
     the thrust reached 0.95 W at high slip and its maximum 1.43 W). Without the
-    calibrated laws (interaction.before), so that the normal force at the Bekker sinkage
-    is the load at every slip."""
+    calibrated laws (interaction.before) and without the soil's memory, so that the
+    normal force at the Bekker sinkage is the load at every slip and angle (with the
+    memory, an angle whose tip circle is shallower than the one before would unload)."""
     load, speed, pitch = 32.7, 200.0 / 3600.0, 2.0 * math.pi / 12
     sinkage = static_sinkage(load, SOIL_SETS["lrv_medium"], 0.1225, 0.30)
     instance = FmuInstance(fmu, "bound")
     try:
         laws = before(SOIL_SETS["lrv_medium"])
         instance.initialize({"contact.damping": 0.0,   # steady state: no sinkage rate
+                             "memory.enabled": 0,
                              **{INTERACTION_NAMES[f]: getattr(laws, f) for f in laws._fields}})
         time = 0.0
         for slip in [0.05 * k for k in range(17)]:

@@ -146,6 +146,26 @@ def test_one_spot_loaded_unloaded_and_reloaded_follows_the_reloading_law():
                                                                                 abs=1e-15)
 
 
+def test_the_vane_wheel_remembers_the_depth_of_its_tip_circle():
+    """With the vanes, the lowest tip is above the bottom of the tip circle except where a
+    tip stands at the bottom (the vane ripple: 1.2 mm at this angle, ten times the
+    elastic rebound): the wheel's own memory is the circle's depth (memory_depth, the
+    measure the model reads it in), not the lowest tip's sinkage, so that lifting the
+    wheel just pressed unloads it along the elastic reloading line."""
+    model = WheelSoilModel(WHEEL, LRV, 0.0, 0.01)
+    z = R - 9e-3
+    state = (z, 0.0, 0.0, 0.0, 0.665, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    pressed = model.evaluate(*state)
+    assert pressed.memory_depth - pressed.sinkage > 1e-3    # the ripple
+    own = model.advance(state, model.values(state), 0.01)[1:]
+    assert own == (pressed.memory_depth, 0.0)
+    rebound = pressed.memory_pressure / DEFAULT.k0
+    lifted = model.evaluate(z + 0.5 * rebound, *state[1:10], *own)
+    assert lifted.normal_force == pytest.approx(0.5 * pressed.normal_force, rel=1e-9)
+    assert model.evaluate(*state[:10], *own).normal_force == pytest.approx(
+        pressed.normal_force, rel=1e-12)
+
+
 def test_the_built_fmu_loads_unloads_and_reloads_one_spot():
     """The same path through the built WheelSoil FMU, a step at each height."""
     inst = FmuInstance(ensure_fmu("WheelSoil"), "spot")

@@ -85,6 +85,8 @@ def test_compiled_evaluation_equals_python_bit_for_bit(soil, bulldozing, wheel):
             seen.add("no contact")
         elif reference[22] == 0.0:                      # NO_BREAKDOWN with a sinkage
             seen.add("above the rut floor")
+            if reference[35] < 0.0 and reference[30] > 0.0:
+                seen.add("the law below the floor")
         else:
             seen.add("plastic" if reference[27] == reference[15] else "reloading")
             seen.add("contact")
@@ -104,7 +106,7 @@ def test_compiled_evaluation_equals_python_bit_for_bit(soil, bulldozing, wheel):
     vanes = {"vane mechanism"} | (set() if wheel.smooth else {"soil capacity"})
     assert seen == {"sinkage limit", "no contact", "contact", "negative damping factor",
                     "zero slip", "slip beyond 1", "state advances", "above the rut floor",
-                    "plastic", "reloading"} | vanes
+                    "the law below the floor", "plastic", "reloading"} | vanes
 
 
 def test_the_sinkage_limit_message_is_the_same():

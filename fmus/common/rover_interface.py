@@ -57,6 +57,10 @@ LOAD_INPUTS = (
     ("slope0", "rad", "ground slope under wheel {i} the load was evaluated at"),
     ("v_min", "m/s", "slip regularisation speed of the soil model of wheel {i} (>= 0; 0 "
                      "only unconnected)"),
+    # below a wheel that has lifted off: connect from the WheelSoil output floor.dz
+    ("floor_dz", "m", "change of the height of wheel {i} from z0 that brings it down to "
+                      "the rebounded floor of the soil, where the two-slope law begins "
+                      "(<= 0; 0: loaded at z0, or no law)"),
 )
 #: Start values of the load inputs that do not start at 0: the expansion point's height
 #: is the wheels' start height with the default initial.z; the slip regularisation speed

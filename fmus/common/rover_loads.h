@@ -17,7 +17,7 @@
 
 /* the contract's load values per wheel (wheel_load.LOAD_SIZE), the soil's law after the
  * expansion point (wheel_load.SOIL_LAW_SIZE) and wheel_load.thrust_law's values */
-enum { LOAD_SIZE = 15, SOIL_LAW_SIZE = 10, THRUST_LAW_SIZE = 14 };
+enum { LOAD_SIZE = 15, SOIL_LAW_SIZE = 11, THRUST_LAW_SIZE = 14 };
 
 /* wheel_load.thrust_law: writes law (THRUST_LAW_SIZE values); returns 0 for None */
 static int thrust_law(const double* soil, double vx0, double vz0, double omega0,
@@ -47,7 +47,7 @@ static double wheel_load(const double* L, double dz, double dvx, double dvz, dou
     double spring;
     if (unload > 0.0) {
         double frontier = reach < lowest ? reach : lowest;
-        double at_yield = L[1] - unload * reach;
+        double at_yield = L[1] + unload * (soil[10] - reach);
         if (dz <= frontier)
             spring = at_yield - yielding * (dz - reach);
         else

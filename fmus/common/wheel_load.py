@@ -51,6 +51,19 @@ in the step (the frontier m); below it the force follows the plastic slope, abov
 elastic one from there. With kz_unload = 0 (no memory, no load) it is the one-slope
 expansion above.
 
+A wheel that has lifted off the rebounded floor of the soil it remembers has no load at
+the evaluation point, and a first-order law there is nothing at all: the wheel would fall
+through the whole step onto the floor and meet it a step late, two steps late in a
+Jacobi exchange, whose rover expands about a point a step older (docs/architecture.md,
+"The soil's law below a wheel that has lifted"). The soil model therefore gives, there,
+the law the wheel meets when it comes down: the elastic slope of the reloading line from
+the floor, the plastic slope beyond the depth remembered, the height change yield_dz
+down to that depth and floor_dz <= 0 down to the floor. The rover applies the same law
+with F_y = Fz0 + kz_unload (floor_dz - yield_dz) (floor_dz = 0 where the wheel is loaded
+at the evaluation point, the law above); above the floor the force stays 0, and the
+forces along the ground and the moment (no load, no thrust at the evaluation point) stay
+0 within the step.
+
 The thrust is not linear in the slip either (docs/architecture.md, "The thrust's
 mobilisation crosses the interface"): the interface friction mobilises over K_i = 1.15 mm
 of shear displacement, so over a contact of some 5 cm the thrust rises from zero to its
@@ -89,8 +102,8 @@ from .mobilisation import mobilised_thrust
 #: (SOIL_LAW_SIZE values: the two-slope law, then the mobilisation's, :func:`thrust_law`).
 LOAD_SIZE = 15
 #: The soil's law per wheel after the expansion point: kz_unload, kz_yield, yield_dz,
-#: T_friction, T_max, a_friction, a_rest, r_c, slope0, v_min.
-SOIL_LAW_SIZE = 10
+#: T_friction, T_max, a_friction, a_rest, r_c, slope0, v_min, floor_dz.
+SOIL_LAW_SIZE = 11
 #: Smallest internal step the stability bound may ask for [s] (stable_internal_step).
 MIN_INTERNAL_STEP = 1e-5
 #: (cz, dFx_dvx, dFx_dvz, dFz_dvx) of a wheel's load values (stable_internal_step).
@@ -166,9 +179,9 @@ def thrust_law(soil, vx0, vz0, omega0):
     Parameters
     ----------
     soil : sequence of SOIL_LAW_SIZE floats
-        The soil's law (SOIL_LAW_SIZE); its last seven: T_friction, T_max [N], a_friction,
-        a_rest [1], r_c [m], slope0 [rad], v_min [m/s] (> 0 where T_friction or T_max is
-        not 0).
+        The soil's law (SOIL_LAW_SIZE); its fourth to tenth: T_friction, T_max [N],
+        a_friction, a_rest [1], r_c [m], slope0 [rad], v_min [m/s] (> 0 where T_friction
+        or T_max is not 0).
     vx0, vz0 : float
         Wheel centre velocity at the expansion point [m/s].
     omega0 : float
@@ -181,7 +194,7 @@ def thrust_law(soil, vx0, vz0, omega0):
         ds/dv_t, ds/d(r_c omega) [s/m]), R = T_max - F; None where F and T_max are 0
         (no load, or not connected: the expansion alone).
     """
-    friction, peak, friction_gain, rest_gain, radius, slope, v_min = soil[3:]
+    friction, peak, friction_gain, rest_gain, radius, slope, v_min = soil[3:10]
     if friction == 0.0 and peak == 0.0:
         return None
     rest = peak - friction
@@ -201,9 +214,12 @@ def linearized_wheel_load(load, dz, dvx, dvz, domega, soil=(0.0, 0.0, 0.0), lowe
     Equation: the contract's first-order expansion of the wheel load (module docstring);
     with the soil's two-slope law (kz_unload > 0), its height term fz0 - kz dz is
     F_y - kz_yield (dz - y) at or below the frontier m = min(y, lowest) and
-    F_y - kz_yield (m - y) - kz_unload (dz - m) above it, F_y = fz0 - kz_unload y
-    (y = yield_dz); with the mobilisation's law (``thrust``), its departure E from its
-    tangent added (module docstring: Fx + E cos s, Fz + E sin s, My - r_c E).
+    F_y - kz_yield (m - y) - kz_unload (dz - m) above it, F_y = fz0 + kz_unload (f - y)
+    (y = yield_dz, f = floor_dz: 0 where the wheel is loaded at z0, and where it has
+    lifted off above the rebounded floor, Fz0 = 0, the height change down to it, from
+    which the elastic line rises: module docstring); with the mobilisation's law
+    (``thrust``), its departure E from its tangent added (module docstring: Fx + E cos s,
+    Fz + E sin s, My - r_c E).
 
     Parameters
     ----------
@@ -218,9 +234,10 @@ def linearized_wheel_load(load, dz, dvx, dvz, domega, soil=(0.0, 0.0, 0.0), lowe
         Wheel centre velocity now minus at the expansion point [m/s].
     domega : float
         Wheel spin rate (forward rolling) now minus at the expansion point [rad/s].
-    soil : sequence of 3 or more floats
+    soil : sequence of 3 or SOIL_LAW_SIZE floats
         kz_unload [N/m], kz_yield [N/m], yield_dz [m] (<= 0): the soil's two-slope law
-        (kz_unload 0: kz both ways); further values are not read.
+        (kz_unload 0: kz both ways); of the further values (SOIL_LAW_SIZE) only the
+        eleventh is read here, floor_dz [m] (<= 0; 0 where only three are given).
     lowest : float
         The lowest dz the wheel has reached in the step so far [m], <= 0 (the caller
         keeps it: min(0, every dz before)).
@@ -245,7 +262,8 @@ def linearized_wheel_load(load, dz, dvx, dvz, domega, soil=(0.0, 0.0, 0.0), lowe
     unload, yielding, reach = soil[0], soil[1], soil[2]
     if unload > 0.0:
         frontier = reach if reach < lowest else lowest
-        at_yield = fz0 - unload * reach
+        floor = soil[10] if len(soil) > 10 else 0.0
+        at_yield = fz0 + unload * (floor - reach)
         if dz <= frontier:
             spring = at_yield - yielding * (dz - reach)
         else:

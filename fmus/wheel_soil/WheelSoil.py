@@ -177,6 +177,11 @@ OUTPUTS = (
     ("mobilisation.rest_gain", "rest_gain", "1",
      "a_R = l / soil.K: the gain of the slip over which the rest of thrust_max.total "
      "mobilises (the rover's a_rest; 0 without load)"),
+    ("floor.dz", "floor_offset", "m",
+     "change of wheel.z that brings the wheel down to the rebounded floor of the soil it "
+     "remembers, where the soil begins to carry it (< 0 where the wheel is above it, "
+     "without load: unload.* and yield.* are then the law below; 0 elsewhere; the "
+     "rover's floor_dz)"),
 )
 #: The partial derivatives among the outputs: {output: {wheel state: (sign, output that
 #: is sign x d output / d wheel.<state>)}} (stiffness is -dFz/dz, damping -dFz/dvz).

@@ -61,7 +61,7 @@ ContactForces = namedtuple("ContactForces", (
     "normal_force", "thrust", "thrust_passive", "thrust_shear", "thrust_friction",
     "thrust_max", "resistance_compaction", "resistance_bulldozing", "drawbar_pull", "contact_radius",
     "memory_depth", "memory_pressure", "rut_floor", "unload_stiffness", "yield_stiffness",
-    "yield_offset", "friction_gain", "rest_gain"))
+    "yield_offset", "friction_gain", "rest_gain", "floor_offset"))
 ContactForces.__doc__ = """Soil forces on the wheel, their linearization and breakdown.
 
 force_x, force_z : soil force on the wheel centre, world axes [N]
@@ -94,12 +94,19 @@ unload_stiffness, yield_stiffness, yield_offset : the soil's two-slope law about
     elastic slope -dFz/dz of unloading and reloading [N/m], the plastic (Bekker) slope
     beyond the depth the soil remembers [N/m], and the wheel height change that reaches
     that depth [m] (<= 0; 0 where the wheel presses plastically), each slope times the
-    damping factor and turned into world z; all 0 without load and without the memory
-    (the rover then uses stiffness both ways)
+    damping factor and turned into world z; all 0 without the memory (the rover then
+    uses stiffness both ways) and without load, except above the rebounded floor of
+    the soil remembered (below)
 friction_gain, rest_gain : the gains a_F = l / K_i and a_R = l / K of the contact length
     l over which thrust_friction and the rest of thrust_max mobilise with the slip
     (mobilisation.mobilised_thrust), for the rover inside the step (wheel_load); 0
     without load
+floor_offset : the wheel height change that brings the tip circle down to the
+    rebounded floor of the soil remembered, where the soil begins to carry the wheel
+    [m] (< 0 where the wheel is above that floor and so without load, which the two-slope
+    law above then continues from: the reloading line the wheel meets when it comes
+    down, docs/architecture.md "The soil's law below a wheel that has lifted"; 0
+    elsewhere)
 """
 
 
@@ -285,7 +292,7 @@ class WheelSoilModel:
         v_tangent = state[1] * math.cos(slope) + state[2] * math.sin(slope)
         travel = abs(v_tangent) * h
         if sinkage > 0.0 and values[27] == sinkage + (self._layout[0] - values[26]):
-            own = (sinkage, travel)
+            own = (values[27], travel)  # the tip circle's depth, the memory's measure
         else:
             own = (state[10], state[11] + travel)
         if values[17] <= 0.0:  # no load: the soil under the wheel is not worked
@@ -294,6 +301,48 @@ class WheelSoilModel:
         rim = (abs(rolling) if abs(rolling) > abs(v_tangent) else abs(v_tangent)) * h
         return (relaxed_slip(state[7], values[16], rim,
                              contact_length(sinkage, self._layout[0])[0]),) + own
+
+    def _approach(self, at_depth, remembered, depth, circle, floor, exponent, rate, cos_s):
+        """The two-slope law below a wheel above the rebounded floor of the soil it
+        remembers, where it has no load (the fields unload_stiffness ... floor_offset of
+        ContactForces): the reloading line it meets when it comes down, from the floor
+        (soil_memory.reloaded_load: slope N_u / (z_u - z_r)), the plastic Bekker slope
+        beyond the depth remembered, the height changes that reach that depth and the
+        floor, as :meth:`evaluate` gives them where the wheel is loaded on that line
+        (times the damping factor 1 + c_d dz_s/dt at this point, turned into world z; the
+        drawbar pull's share is 0 without load).
+
+        Parameters
+        ----------
+        at_depth : float
+            N_u, Bekker's load at the depth remembered, the vane ripple as now [N].
+        remembered : float
+            The lowest tip's sinkage with the tip circle at that depth [m], > 0.
+        depth, circle, floor : float
+            z_u, the tip circle's depth now and z_r (< z_u), below the virgin surface [m];
+            circle <= floor.
+        exponent : float
+            n_s [1].
+        rate : float
+            dz_s/dt = omega dr_c/dangle - v_n [m/s].
+        cos_s : float
+            cos of the ground slope [1].
+
+        Returns
+        -------
+        tuple
+            (unload [N/m], yielding [N/m], reach [m], 0.0, 0.0, floor_offset [m]): the
+            fields unload_stiffness, yield_stiffness, yield_offset, friction_gain,
+            rest_gain and floor_offset; all 0 where the damping factor is not positive
+            (the wheel lifts faster than 1 / c_d).
+        """
+        factor = 1.0 + self.damping * rate
+        if not factor > 0.0:
+            return (0.0,) * 6
+        unload = at_depth / (depth - floor) * factor
+        yielding = (exponent + 0.5) * at_depth / remembered * factor
+        return (cos_s * (cos_s * unload), cos_s * (cos_s * yielding),
+                -(depth - circle) / cos_s, 0.0, 0.0, -(floor - circle) / cos_s)
 
     def evaluate(self, z, vx, vz, omega, angle, ground_height, slope, sinkage_slip=0.0,
                  rut_depth=0.0, rut_pressure=0.0, own_depth=0.0, own_travel=0.0):
@@ -389,7 +438,7 @@ class WheelSoilModel:
             floor = rut_floor(rut_depth, rut_pressure, reloading)
         if sinkage <= 0.0:
             return ContactForces(*NO_LOAD, sinkage, s, *NO_BREAKDOWN, contact, depth,
-                                 pressure, floor, 0.0, 0.0, 0.0, 0.0, 0.0)
+                                 pressure, floor, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
         if sinkage >= radius:
             raise SinkageOutOfRange(
                 f"sinkage {sinkage:g} m reaches the wheel radius {radius:g} m "
@@ -417,9 +466,12 @@ class WheelSoilModel:
             at_depth = normal_force(remembered, soil, b0, diameter, exponent)
             static, dstatic_dz = reloaded_load(
                 circle, depth, rut_floor(depth, pressure, reloading), at_depth)
-            if static == 0.0:  # above the rebounded floor: no load
+            if static == 0.0:  # above the rebounded floor: no load, and the law below
                 return ContactForces(*NO_LOAD, sinkage, s, *NO_BREAKDOWN, contact, depth,
-                                     pressure, floor, 0.0, 0.0, 0.0, 0.0, 0.0)
+                                     pressure, floor, *self._approach(
+                                         at_depth, remembered, depth, circle,
+                                         rut_floor(depth, pressure, reloading), exponent,
+                                         contact_rate * omega - v_normal, cos_s))
             unload = dstatic_dz
             yielding = (exponent + 0.5) * at_depth / remembered
             reach = depth - circle
@@ -514,4 +566,4 @@ class WheelSoilModel:
             dmy_dz, dmy_dvx, dmy_dvz, dmy_dw, sinkage, s, normal, thrust, passive, shear,
             friction, peak, direction * compaction,
             direction * bulldozing, pull, contact, depth, pressure, floor, unload, yielding,
-            reach, length / interface_k, length / soil.K)
+            reach, length / interface_k, length / soil.K, 0.0)

@@ -23,7 +23,7 @@ CORE_FIELDS = ("radius", "rim_radius", "pitch", "vane_width", "vane_rows",
                "kc", "kphi", "c", "K", "gamma", "mu_m", "width")
 BULLDOZING_FIELDS = ("tan_phi", "cohesive", "frictional", "l0_ratio", "end_gamma", "end_c")
 #: Number of results: the fields of ContactForces.
-OUT_SIZE = 35
+OUT_SIZE = 36
 #: Number of state values an evaluation takes (contact.STATE).
 STATE_SIZE = 12
 

@@ -40,7 +40,7 @@ typedef struct {
     double* trace_pressure;
 } Core;
 
-enum { OUT_SIZE = 35, STATE_SIZE = 12 };
+enum { OUT_SIZE = 36, STATE_SIZE = 12 };
 
 /* soil_memory.own_memory */
 static double own_memory(double depth, double travel, double radius) {
@@ -256,6 +256,21 @@ static void lateral_force(const Core* p, double v_lateral, double v_tangent, dou
  * fields of ContactForces in their order. Returns 0, or 1 when the sinkage reaches the
  * wheel radius (out[15] holds the sinkage; the caller raises SinkageOutOfRange).
  */
+/* WheelSoilModel._approach: the two-slope law below a wheel above the rebounded floor
+ * (out[30..32] and out[35], floor_offset) */
+static void approach(const Core* p, double at_depth, double remembered, double depth,
+                     double circle, double floor_, double exponent, double rate,
+                     double cos_s, double* out) {
+    double factor = 1.0 + p->damping * rate;
+    if (!(factor > 0.0)) return;
+    double unload = at_depth / (depth - floor_) * factor;
+    double yielding = (exponent + 0.5) * at_depth / remembered * factor;
+    out[30] = cos_s * (cos_s * unload);
+    out[31] = cos_s * (cos_s * yielding);
+    out[32] = -(depth - circle) / cos_s;
+    out[35] = -(floor_ - circle) / cos_s;
+}
+
 int wheel_soil_evaluate(const Core* p, const double* state, double* out) {
     double z = state[0], vx = state[1], vz = state[2], omega = state[3], angle = state[4];
     double ground_height = state[5], slope = state[6];
@@ -317,7 +332,11 @@ int wheel_soil_evaluate(const Core* p, const double* state, double* out) {
         double at_depth = (3.0 - exponent) / 3.0 * modulus * sqrt(diameter)
                           * pow(remembered, exponent + 0.5);
         double reload_floor = rut_floor(p, depth, pressure);
-        if (circle <= reload_floor) return 0;  /* above the rebounded floor: no load */
+        if (circle <= reload_floor) {  /* above the rebounded floor: no load, the law below */
+            approach(p, at_depth, remembered, depth, circle, reload_floor, exponent,
+                     contact_rate * omega - v_normal, cos_s, out);
+            return 0;
+        }
         dstatic_dz = at_depth / (depth - reload_floor);
         stat = dstatic_dz * (circle - reload_floor);
         unload = dstatic_dz;
@@ -463,7 +482,7 @@ static void advance(const Core* p, const double* state, const double* out, doubl
     double v_tangent = state[1] * cos(slope) + state[2] * sin(slope);
     double travel = fabs(v_tangent) * h;
     if (sinkage > 0.0 && out[27] == sinkage + (p->radius - out[26])) {
-        next[1] = sinkage;
+        next[1] = out[27];   /* the tip circle's depth, the memory's measure */
         next[2] = travel;
     } else {
         next[1] = state[10];
