@@ -276,6 +276,24 @@ def test_engine_agrees_with_the_master(runs, engine):
     assert m["dz"] <= factor["dz"] * Z_TOLERANCE, m
 
 
+#: The master's default step, at which a Jacobi engine once drifted far from it: since
+#: the soil's law reaches below a wheel that has lifted (docs/architecture.md) libcosim
+#: reads +5.7 % in RMS over WINDOW (+58 % without the law: the wheel that had lifted
+#: met the soil two steps late).
+MASTER_STEP = 0.0025
+
+
+def test_a_jacobi_engine_agrees_with_the_master_at_the_masters_step(tmp_path):
+    path = write_ssp(tmp_path / "engines.ssp", engine_cases(MASTER_STEP), default=COMPARED)
+    procs = {e: start(e, path, COMPARED, tmp_path / f"{e}.npz", MASTER_STEP)
+             for e in ("ours", "libcosim")}
+    (code, log, ref), (code_lc, log_lc, res) = (finish(procs[e], tmp_path / f"{e}.npz")
+                                                for e in ("ours", "libcosim"))
+    assert code == 0 and code_lc == 0, (log + log_lc)[-3000:]
+    m = window_metrics(res["t"], res["y"], ref["t"], ref["y"])
+    assert abs(m["rms"] / m["rms_ref"] - 1) <= 0.1, m
+
+
 def test_ecos_selects_parameter_sets_by_name(engine_ssp, tmp_path):
     for name, case in engine_cases().items():
         code, log, res = finish(start("ecos_sets", engine_ssp, name, tmp_path / f"{name}.npz"),
