@@ -213,9 +213,9 @@ def finish(proc, out, timeout=600):
     return proc.returncode, log, (np.load(out) if proc.returncode == 0 else None)
 
 
-def run_all(path, folder, step=STEP):
+def run_all(path, folder, step=STEP, engines=ENGINES):
     """{engine: (returncode, log, npz)} of our master and the engines, run concurrently."""
-    procs = {e: start(e, path, COMPARED, folder / f"{e}.npz", step) for e in ("ours",) + ENGINES}
+    procs = {e: start(e, path, COMPARED, folder / f"{e}.npz", step) for e in ("ours",) + engines}
     return {e: finish(p, folder / f"{e}.npz") for e, p in procs.items()}
 
 
@@ -285,10 +285,8 @@ MASTER_STEP = 0.0025
 
 def test_a_jacobi_engine_agrees_with_the_master_at_the_masters_step(tmp_path):
     path = write_ssp(tmp_path / "engines.ssp", engine_cases(MASTER_STEP), default=COMPARED)
-    procs = {e: start(e, path, COMPARED, tmp_path / f"{e}.npz", MASTER_STEP)
-             for e in ("ours", "libcosim")}
-    (code, log, ref), (code_lc, log_lc, res) = (finish(procs[e], tmp_path / f"{e}.npz")
-                                                for e in ("ours", "libcosim"))
+    runs = run_all(path, tmp_path, MASTER_STEP, ("libcosim",))
+    (code, log, ref), (code_lc, log_lc, res) = runs["ours"], runs["libcosim"]
     assert code == 0 and code_lc == 0, (log + log_lc)[-3000:]
     m = window_metrics(res["t"], res["y"], ref["t"], ref["y"])
     assert abs(m["rms"] / m["rms_ref"] - 1) <= 0.1, m

@@ -9,8 +9,8 @@ from rover_planar.drive import VehicleSpeedPI, WheelSpeedPI
 from rover_planar.linkage import Linkage, box_pitch_inertia, two_bar_link
 from rover_planar.multibody import PlanarRover
 from rover_planar.rover_types import Drive, MassModel
-from rover_planar.wheel_load import (LOAD_SIZE, MIN_INTERNAL_STEP, linearized_wheel_load,
-                                     substep_count)
+from rover_planar.wheel_load import (LOAD_SIZE, MIN_INTERNAL_STEP, SOIL_LAW_SIZE,
+                                     linearized_wheel_load, substep_count)
 
 DEFAULT_LINKAGE = dict(wheel_radius=0.15, rocker_front=0.5, rocker_rear=0.25,
                        rocker_pivot_height=0.25, bogie_front=0.25, bogie_rear=0.25,
@@ -260,7 +260,7 @@ def test_wheel_load_follows_the_soils_two_slope_law():
     # pressing plastically at z0: the Bekker slope 5e3 N/m below the lowest point the
     # wheel reached in the step, the elastic slope 5e5 N/m above it
     load = (0.0, 30.0, 0.0, 5e3) + (0.0,) * 11
-    plastic = (5e5, 5e3, 0.0)
+    plastic = (5e5, 5e3, 0.0) + (0.0,) * (SOIL_LAW_SIZE - 3)
     assert linearized_wheel_load(load, -1e-4, 0.0, 0.0, 0.0, plastic, -1e-4)[1] == \
         pytest.approx(30.5)                                    # at the lowest
     assert linearized_wheel_load(load, -4e-5, 0.0, 0.0, 0.0, plastic, -1e-4)[1] == \
@@ -270,7 +270,7 @@ def test_wheel_load_follows_the_soils_two_slope_law():
     assert linearized_wheel_load(load, 1e-4, 0.0, 0.0, 0.0, plastic, 0.0) == (0.0,) * 4
     # on the reloading line at z0, 20 um above the depth remembered: elastic down to it,
     # plastic beyond
-    elastic = (5e5, 5e3, -2e-5)
+    elastic = (5e5, 5e3, -2e-5) + (0.0,) * (SOIL_LAW_SIZE - 3)
     load = (0.0, 20.0, 0.0, 5e5) + (0.0,) * 11
     assert linearized_wheel_load(load, -1e-5, 0.0, 0.0, 0.0, elastic, 0.0)[1] == \
         pytest.approx(25.0)

@@ -207,8 +207,8 @@ def thrust_law(soil, vx0, vz0, omega0):
             rolling, thrust, rate, ds_dv, ds_drolling)
 
 
-def linearized_wheel_load(load, dz, dvx, dvz, domega, soil=(0.0, 0.0, 0.0), lowest=0.0,
-                          thrust=None):
+def linearized_wheel_load(load, dz, dvx, dvz, domega, soil=(0.0,) * SOIL_LAW_SIZE,
+                          lowest=0.0, thrust=None):
     """Soil load on a wheel at an instant inside the communication step.
 
     Equation: the contract's first-order expansion of the wheel load (module docstring);
@@ -234,10 +234,10 @@ def linearized_wheel_load(load, dz, dvx, dvz, domega, soil=(0.0, 0.0, 0.0), lowe
         Wheel centre velocity now minus at the expansion point [m/s].
     domega : float
         Wheel spin rate (forward rolling) now minus at the expansion point [rad/s].
-    soil : sequence of 3 or SOIL_LAW_SIZE floats
+    soil : sequence of SOIL_LAW_SIZE floats
         kz_unload [N/m], kz_yield [N/m], yield_dz [m] (<= 0): the soil's two-slope law
-        (kz_unload 0: kz both ways); of the further values (SOIL_LAW_SIZE) only the
-        eleventh is read here, floor_dz [m] (<= 0; 0 where only three are given).
+        (kz_unload 0: kz both ways); of the further values only the eleventh is read
+        here, floor_dz [m] (<= 0).
     lowest : float
         The lowest dz the wheel has reached in the step so far [m], <= 0 (the caller
         keeps it: min(0, every dz before)).
@@ -262,8 +262,7 @@ def linearized_wheel_load(load, dz, dvx, dvz, domega, soil=(0.0, 0.0, 0.0), lowe
     unload, yielding, reach = soil[0], soil[1], soil[2]
     if unload > 0.0:
         frontier = reach if reach < lowest else lowest
-        floor = soil[10] if len(soil) > 10 else 0.0
-        at_yield = fz0 + unload * (floor - reach)
+        at_yield = fz0 + unload * (soil[10] - reach)
         if dz <= frontier:
             spring = at_yield - yielding * (dz - reach)
         else:

@@ -464,14 +464,13 @@ class WheelSoilModel:
             # the Bekker load at the depth remembered, the vane ripple as it is now
             remembered = sinkage + (depth - circle)
             at_depth = normal_force(remembered, soil, b0, diameter, exponent)
-            static, dstatic_dz = reloaded_load(
-                circle, depth, rut_floor(depth, pressure, reloading), at_depth)
+            reload_floor = rut_floor(depth, pressure, reloading)
+            static, dstatic_dz = reloaded_load(circle, depth, reload_floor, at_depth)
             if static == 0.0:  # above the rebounded floor: no load, and the law below
                 return ContactForces(*NO_LOAD, sinkage, s, *NO_BREAKDOWN, contact, depth,
                                      pressure, floor, *self._approach(
-                                         at_depth, remembered, depth, circle,
-                                         rut_floor(depth, pressure, reloading), exponent,
-                                         contact_rate * omega - v_normal, cos_s))
+                                         at_depth, remembered, depth, circle, reload_floor,
+                                         exponent, contact_rate * omega - v_normal, cos_s))
             unload = dstatic_dz
             yielding = (exponent + 0.5) * at_depth / remembered
             reach = depth - circle
