@@ -23,6 +23,21 @@ Before the first step the same chain is run through initialization mode (rover, 
 wheels exit initialization in that order with their inputs set), so the first step starts
 from consistent values.
 
+Two more exchanges (Case.exchange, exchange_calls) are those of the generic fixed-step
+hosts, so that the master reproduces their numbers and what a host shows is told apart
+from what its exchange costs (docs/interoperability.md):
+
+- "jacobi" (libcosim and Ecos, PyFMI's Master): at t_k every output is got, then every
+  input set from those values, then every instance stepped from t_k. The rover's loads
+  are those the wheels evaluated at t_k-1 (with that expansion point), on the ground the
+  terrain gave for t_k-2.
+- "feedthrough" (OMSimulator's fixed-step master): at t_k the values pass along the
+  direct feedthrough, rover -> terrain -> wheels -> rover, each output got after the
+  inputs it depends on are set (the FMUs evaluate their outputs at the inputs set), then
+  every instance is stepped from t_k. The rover's loads are those at the wheel state at
+  t_k as in Gauss-Seidel, but on the soil's memory as it was at t_k, before the wheel's
+  step from t_k adds the state at t_k to it.
+
 Two backends run the same loop: ``FmiBackend`` (the built FMUs through fmpy, the
 product) and ``DirectBackend`` (the same FMU classes as plain Python objects, no FMI
 layer: the baseline of the benchmark and a check that FMI changes nothing). With the FMUs
@@ -75,6 +90,9 @@ INSTANCES = {"terrain": "TerrainProfile", "wheel1": "WheelSoil", "wheel2": "Whee
              "wheel3": "WheelSoil", "rover": "RoverPlanar"}
 #: The rovers a case may run (Case.rover): this module's system and cosim.spatial's.
 ROVERS = ("planar", "spatial")
+#: The exchanges a case may run (Case.exchange): Gauss-Seidel (the master's own) and
+#: those of the generic fixed-step hosts (the module docstring, exchange_calls).
+EXCHANGES = ("gauss-seidel", "jacobi", "feedthrough")
 MPH = 1.0 / 3600.0  # 1 m/h in m/s
 
 WHEEL_STATE = ("x", "z", "vx", "vz", "omega", "angle")
@@ -177,6 +195,9 @@ class Case:
     rover : str
         One of ROVERS: "planar" (default; RoverPlanar, this module's system) or
         "spatial" (RoverSpatial on two tracks, cosim.spatial).
+    exchange : str
+        One of EXCHANGES: "gauss-seidel" (default), "jacobi" or "feedthrough" (the
+        module docstring).
     """
     surface: str = "rough_mare"
     speed: float = 200.0
@@ -187,17 +208,21 @@ class Case:
     settings: dict = field(default_factory=dict)
     mounts: tuple = ()
     rover: str = "planar"
+    exchange: str = "gauss-seidel"
 
     def __post_init__(self):
         if self.step is None:
             self.step = default_step(self.surface)
 
     def check(self):
-        """ValueError naming a field out of its range (the rover, surface, speed,
-        length, step)."""
+        """ValueError naming a field out of its range (the rover, exchange, surface,
+        speed, length, step)."""
         if self.rover not in ROVERS:
             raise ValueError(f"unknown rover {self.rover!r}: valid rovers are "
                              f"{', '.join(ROVERS)}")
+        if self.exchange not in EXCHANGES:
+            raise ValueError(f"unknown exchange {self.exchange!r}: valid exchanges are "
+                             f"{', '.join(EXCHANGES)}")
         if self.surface not in SURFACES:
             raise ValueError(f"unknown surface {self.surface!r}: valid surfaces are "
                              f"{', '.join(SURFACES)}")
@@ -442,22 +467,34 @@ class _DirectHandle:
         return result
 
     def setter(self, names):
-        values = self.model._values
+        """As fmi2SetReal: the outputs that depend on inputs follow at the next get."""
+        model = self.model
+        values = model._values
         names = tuple(names)
 
         def set_values(new):
             values.update(zip(names, np.asarray(new, dtype=float).tolist()))
+            model._stale = True
         return set_values
 
     def getter(self, names):
-        """As the FMI handle's: the values in a buffer that the next call overwrites."""
-        values = self.model._values
+        """As the FMI handle's: the values in a buffer that the next call overwrites;
+        after a set, as fmi2GetReal, the outputs that depend on inputs evaluated first
+        (the feedthrough exchange gets them so)."""
+        model = self.model
+        values = model._values
         names = tuple(names)
         pick = itemgetter(*names) if len(names) > 1 else lambda v: (v[names[0]],)
         pack = struct.Struct(f"{len(names)}d").pack_into
         out = np.empty(len(names))
+        guard, refresh = self._guard, model._refresh_outputs
 
         def get_values():
+            if model._stale:
+                guard("fmi2GetReal", refresh)
+                if model._failure is not None:
+                    raise FmuCallError(self.name, "fmi2GetReal", 3,
+                                       [f"[error] {model._failure}"])
             pack(out, 0, *pick(values))
             return out
         return get_values
@@ -727,7 +764,9 @@ def run_loop(case, terrain, line, before, after, columns, record_pick, rear_x, p
     run_in and length), or ``max_time``; the record gets the columns ``columns`` ("time"
     first), the line's ``record_pick`` after the time. ``line``: the initialization's
     record line (where the rear wheel starts). Shared by the planar system and the
-    spatial one (cosim.spatial)."""
+    spatial one (cosim.spatial), in the exchange ``case.exchange`` (exchange_calls: in the
+    Jacobi exchange a line's values are all got at t_k, the wheels' outputs there those
+    they evaluated at t_k-1)."""
     h = case.step
     width = line.size
     run_in, length = (float(v) for v in terrain.getter(("run_in", "length"))())
@@ -757,6 +796,7 @@ def run_loop(case, terrain, line, before, after, columns, record_pick, rear_x, p
         record.close()
         return Result(case, columns, record.data, start, end, complete, record.stats)
 
+    before, after = exchange_calls(before, after, case.exchange)
     compiled = _CompiledSteps.create(before, after, raw, rear_x, end, h, n_max)
 
     rows = 0
@@ -800,6 +840,31 @@ def run_loop(case, terrain, line, before, after, columns, record_pick, rear_x, p
         record.close()
         raise
     return result(rows, bool(line[rear_x] > end))
+
+
+def exchange_calls(before, after, exchange):
+    """(before, after) of the end test: the calls of a Gauss-Seidel step as _run lists
+    them in the order of ``exchange`` (EXCHANGES; the module docstring), each kind of
+    call in its Gauss-Seidel order.
+
+    "gauss-seidel": as listed. "jacobi": every get, then every set, then every step: a
+    set reads the record line's values as got at t_k, so every instance steps from t_k
+    on its partners' outputs at t_k. "feedthrough": the gets and sets as listed, then
+    every step: an output is got after the inputs it depends on are set, and no instance
+    has stepped from t_k before every value at t_k is passed on.
+    """
+    if exchange == "gauss-seidel":
+        return before, after
+    calls = before + after
+    steps = [c for c in calls if c[0] == "step"]
+    if exchange == "jacobi":
+        return ([c for c in calls if c[0] == "get"],
+                [c for c in calls if c[0] == "set"] + steps)
+    if exchange == "feedthrough":
+        return ([c for c in before if c[0] != "step"],
+                [c for c in after if c[0] != "step"] + steps)
+    raise ValueError(f"unknown exchange {exchange!r}: valid exchanges are "
+                     f"{', '.join(EXCHANGES)}")
 
 
 #: The planar rover's system (this module's).

@@ -86,6 +86,16 @@ def build_parser():
     parser.add_argument("--step", type=float, default=None,
                         help=f"communication step in s (default {master.DEFAULT_STEP:g} s"
                              f"{steps}: see docs/results.md)")
+    parser.add_argument("--exchange", choices=master.EXCHANGES, default="gauss-seidel",
+                        help="how the master passes values between the FMUs at each "
+                             "communication point: gauss-seidel (the default: rover, then "
+                             "terrain, then each wheel, each stepped on the freshest "
+                             "values), jacobi (every FMU steps on the others' outputs at "
+                             "the step's start: libcosim, Ecos, PyFMI's Master) or "
+                             "feedthrough (the values passed along the direct feedthrough, "
+                             "then every FMU stepped: OMSimulator's fixed-step master); the "
+                             "last two give those hosts' numbers (docs/interoperability.md); "
+                             "also with --ssp")
     parser.add_argument("--soil", default=None,
                         help="soil set of the wheel_soil FMUs (default: the FMU's, lrv_medium)")
     parser.add_argument("--set", dest="settings", action="append", default=[],
@@ -166,7 +176,8 @@ def case_from_args(args):
             for name, default in CASE_DEFAULTS.items()}
     mounts = tuple(parse_mount(text) for text in args.mounts)
     return master.Case(**case, step=args.step, soil=args.soil, settings=settings,
-                       mounts=master.check_mounts(mounts, args.rover), rover=args.rover)
+                       mounts=master.check_mounts(mounts, args.rover), rover=args.rover,
+                       exchange=args.exchange)
 
 
 def read_test_level(path):
@@ -263,6 +274,7 @@ def _main(argv):
     try:
         if args.ssp:  # -- SSP archives (cosim/ssp/) --
             system, parameter_set, case = ssp_case(parser, args)
+            case.exchange = args.exchange  # the master's choice, not the archive's case
             backend = "ssp"
         elif args.parameter_set:
             raise ValueError("--parameter-set needs --ssp FILE")

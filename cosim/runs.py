@@ -116,12 +116,13 @@ def fmu_versions(backend, system=None, rover="planar"):
 
 def rerun_command(case, backend, ssp_file=None, parameter_set=None):
     """The command line that runs ``case`` again (without --out)."""
+    exchange = [] if case.exchange == "gauss-seidel" else ["--exchange", case.exchange]
     if backend == "ssp":
         return shlex.join(["python", "cosim/run.py", "--ssp", str(ssp_file),
-                           "--parameter-set", parameter_set])
+                           "--parameter-set", parameter_set] + exchange)
     words = ["python", "cosim/run.py", "--surface", case.surface, "--speed", repr(case.speed),
              "--length", repr(float(case.length)), "--seed", str(case.seed),
-             "--step", repr(float(case.step))]
+             "--step", repr(float(case.step))] + exchange
     if case.rover != "planar":
         words += ["--rover", case.rover]
     if case.soil is not None:
@@ -152,7 +153,7 @@ def run_record(case, backend, system=None, parameter_set=None):
     if system is not None:
         ssp_record = {"file": str(system.path), "sha256": file_sha256(system.path),
                       "parameter_set": parameter_set}
-    return {"rover": case.rover, "soil": soil,
+    return {"rover": case.rover, "exchange": case.exchange, "soil": soil,
             **({"mounts": {name: list(position) for name, *position in case.mounts}}
                if case.mounts else {}),
             "settings": {inst: {var: float(v) for var, v in sorted(values.items())}
@@ -181,6 +182,15 @@ def with_rover(parameters, rover):
     return parameters
 
 
+def with_exchange(parameters, exchange):
+    """``parameters`` (a run's, as its key hashes them) with its exchange
+    (master.Case.exchange) as "exchange" where it is not Gauss-Seidel: such a run keeps the
+    key it had before the Jacobi exchange existed. Returns ``parameters``."""
+    if exchange != "gauss-seidel":
+        parameters["exchange"] = exchange
+    return parameters
+
+
 def default_folder(case, backend, system=None):
     """``results/<surface>-<speed>mh-seed<seed>-<key>``: the folder a sweep gives the
     same run (key: SHA-256 of the case and backend; an SSP's backend is its hash)."""
@@ -190,6 +200,7 @@ def default_folder(case, backend, system=None):
                   "settings": case.settings}
     with_mounts(parameters, case.mounts)
     with_rover(parameters, case.rover)
+    with_exchange(parameters, case.exchange)
     if system is not None:
         backend = f"ssp:{file_sha256(system.path)}"
     return DEFAULT_OUT / Run(parameters, backend, run_key(parameters, backend)).folder_name

@@ -1,4 +1,6 @@
-"""The system's SSP in co-simulation engines we did not write, compared with our master.
+"""The system's SSP in co-simulation engines we did not write, compared with our master:
+in the engines' own (Jacobi) exchange they give its numbers, and that exchange is within
+the master's own step spread of its Gauss-Seidel one.
 
 Engines: Ecos (ecospy, and its ``ecos`` command-line program: a host that is not
 Python), the Open Simulation Platform's libcosim (libcosimpy), and fmpy's SSP support.
@@ -52,21 +54,21 @@ WINDOW = (19.5, STOP)      # s
 COMPARED = "rough_mare_200"
 OTHER = "flat_100"
 NAMES = ("chassis.z", "chassis.az", "chassis.vx")
-#: Agreement with the master over WINDOW (docs/interoperability.md): Ecos and libcosim
-#: within our master's own spread in RMS over that window, where halving its step moves
-#: it by 8.3 % (0.144 to 0.132 m/s2 at 0.625 / 0.3125 ms), and within 10 % in peak;
-#: fmpy's simulate_ssp, which starts without an initialization exchange and so presses
-#: other start craters, within three times that. Measured at the archive's step since the
-#: wheel's own memory is the tip circle's depth and the soil's law reaches below a wheel
-#: that has lifted (docs/architecture.md): Ecos and libcosim +7.0 % and -8.7 %, fmpy
-#: +7.6 % and -16.1 %.
+#: What the Jacobi exchange (the engines', cosim.master) costs over WINDOW against the
+#: master's own Gauss-Seidel exchange: within the master's own spread in RMS over that
+#: window, where halving its step moves it by 8.3 % (0.144 to 0.132 m/s2 at 0.625 /
+#: 0.3125 ms), and within 10 % in peak (docs/interoperability.md). Measured at the
+#: archive's step since the wheel's own memory is the tip circle's depth and the soil's
+#: law reaches below a wheel that has lifted (docs/architecture.md): +7.0 % and -8.7 %.
 RMS_TOLERANCE = 0.085      # relative, RMS of chassis.az
 PEAK_TOLERANCE = 0.10      # relative, largest |chassis.az|
-#: m, largest difference of chassis.z (fmpy: twice): 0.24 mm in Ecos and libcosim, 0.66
-#: mm in fmpy, the ruts' depths differing by engine (issue 24; 0.19 mm in fmpy before).
+#: m, largest difference of chassis.z: 0.20 mm between the exchanges, the ruts' depths
+#: differing (issue 24).
 Z_TOLERANCE = 0.5e-3
-#: The factor fmpy's tolerances get (above).
-FMPY_FACTOR = {"rms": 3.0, "peak": 3.0, "dz": 2.0}
+#: The factors fmpy's simulate_ssp gets on those tolerances against the master's Jacobi
+#: exchange: it starts without an initialization exchange, every connector at 0.0, and
+#: so presses other start craters (measured: +0.6 % in RMS, -8.0 % in peak, 0.45 mm).
+FMPY_FACTOR = {"rms": 1.0, "peak": 2.0, "dz": 2.0}
 ENGINES = ("ecos", "libcosim", "fmpy")
 
 
@@ -81,11 +83,16 @@ def engine_cases(step=STEP):
 
 
 # -- the engines (each called in its own process by __main__) -----------------------------
-def run_ours(path, set_name, step):
+def run_ours(path, set_name, step, exchange="gauss-seidel"):
     """The master on the SSP's FMUs: rows at t_k = k h."""
-    _, result = simulate_ssp(path, set_name, max_time=STOP)
+    _, result = simulate_ssp(path, set_name, max_time=STOP, exchange=exchange)
     assert result.case.step == step
     return result["time"], np.column_stack([result[f"rover.{n}"] for n in NAMES])
+
+
+def run_jacobi(path, set_name, step):
+    """The master on the SSP's FMUs in the Jacobi exchange (cosim.master), the engines'."""
+    return run_ours(path, set_name, step, "jacobi")
 
 
 def run_ecos(path, set_name, step):
@@ -214,8 +221,10 @@ def finish(proc, out, timeout=600):
 
 
 def run_all(path, folder, step=STEP, engines=ENGINES):
-    """{engine: (returncode, log, npz)} of our master and the engines, run concurrently."""
-    procs = {e: start(e, path, COMPARED, folder / f"{e}.npz", step) for e in ("ours",) + engines}
+    """{engine: (returncode, log, npz)} of our master in its two exchanges ("ours",
+    "jacobi") and the engines, run concurrently."""
+    procs = {e: start(e, path, COMPARED, folder / f"{e}.npz", step)
+             for e in ("ours", "jacobi") + engines}
     return {e: finish(p, folder / f"{e}.npz") for e, p in procs.items()}
 
 
@@ -262,33 +271,68 @@ def test_fmus_compute_their_outputs_in_initialization_mode():
                              f"it {after}")
 
 
-@pytest.mark.parametrize("engine", ENGINES)
-def test_engine_agrees_with_the_master(runs, engine):
-    code, log, ref = runs["ours"]
-    assert code == 0, log[-3000:]
-    code, log, res = runs[engine]
-    assert code == 0, f"{engine} failed:\n{log[-3000:]}"
+def compared(runs, engine, reference):
+    """window_metrics of run ``engine`` against run ``reference`` (of run_all), after
+    checking that both ran."""
+    for name in (reference, engine):
+        code, log, _ = runs[name]
+        assert code == 0, f"{name} failed:\n{log[-3000:]}"
+    res, ref = runs[engine][2], runs[reference][2]
+    assert np.all(np.isfinite(res["y"]))
     m = window_metrics(res["t"], res["y"], ref["t"], ref["y"])
-    assert np.all(np.isfinite(res["y"])) and m["rms_ref"] > 0
-    factor = FMPY_FACTOR if engine == "fmpy" else {"rms": 1.0, "peak": 1.0, "dz": 1.0}
-    assert abs(m["rms"] / m["rms_ref"] - 1) <= factor["rms"] * RMS_TOLERANCE, m
-    assert abs(m["peak"] / m["peak_ref"] - 1) <= factor["peak"] * PEAK_TOLERANCE, m
-    assert m["dz"] <= factor["dz"] * Z_TOLERANCE, m
+    assert m["rms_ref"] > 0
+    return m
 
 
-#: The master's default step, at which a Jacobi engine once drifted far from it: since
-#: the soil's law reaches below a wheel that has lifted (docs/architecture.md) libcosim
-#: reads +5.7 % in RMS over WINDOW (+58 % without the law: the wheel that had lifted
-#: met the soil two steps late).
+def assert_within(m, rms, peak, dz):
+    """The relative RMS and peak differences of window_metrics ``m`` within ``rms`` and
+    ``peak``, its largest chassis.z difference within ``dz`` [m]."""
+    assert abs(m["rms"] / m["rms_ref"] - 1) <= rms, m
+    assert abs(m["peak"] / m["peak_ref"] - 1) <= peak, m
+    assert m["dz"] <= dz, m
+
+
+#: Ecos and libcosim against our master in the Jacobi exchange, their own: the same calls
+#: in the same order on the same FMUs, so the same numbers up to the rounding of the
+#: time each engine passes (libcosim counts integer nanoseconds). Measured over WINDOW:
+#: at the archive's step 7e-9 (Ecos) and 5e-12 (libcosim) relative in RMS, 3e-8 and
+#: 2e-11 in peak, 1.4e-13 and 5e-15 m in chassis.z; at 2.5 ms 1e-10 and 2e-11 in RMS.
+SAME_EXCHANGE = {"rms": 1e-6, "peak": 1e-6, "dz": 1e-9}
+
+
+@pytest.mark.parametrize("engine", ("ecos", "libcosim"))
+def test_an_engine_gives_the_masters_numbers_in_its_exchange(runs, engine):
+    assert_within(compared(runs, engine, "jacobi"), **SAME_EXCHANGE)
+
+
+def test_fmpy_agrees_with_the_master_in_its_exchange(runs):
+    """Within FMPY_FACTOR of the tolerances: its own start (FMPY_FACTOR)."""
+    assert_within(compared(runs, "fmpy", "jacobi"),
+                  **{k: FMPY_FACTOR[k] * v for k, v in
+                     (("rms", RMS_TOLERANCE), ("peak", PEAK_TOLERANCE), ("dz", Z_TOLERANCE))})
+
+
+def test_the_masters_two_exchanges_agree_within_its_step_spread(runs):
+    """What the Jacobi exchange costs at the archive's step (measured: +7.0 % in RMS,
+    -8.7 % in peak, 0.20 mm in chassis.z from the Gauss-Seidel exchange), within the
+    master's own spread when its step is halved (RMS_TOLERANCE)."""
+    assert_within(compared(runs, "jacobi", "ours"), RMS_TOLERANCE, PEAK_TOLERANCE, Z_TOLERANCE)
+
+
+#: The master's default step, at which the Jacobi exchange once drifted far from the
+#: Gauss-Seidel one: since the soil's law reaches below a wheel that has lifted
+#: (docs/architecture.md) it reads +5.7 % in RMS over WINDOW (+58 % without the law: the
+#: wheel that had lifted met the soil two steps late).
 MASTER_STEP = 0.0025
 
 
-def test_a_jacobi_engine_agrees_with_the_master_at_the_masters_step(tmp_path):
+def test_a_jacobi_engine_at_the_masters_step(tmp_path):
+    """libcosim gives the master's numbers in its exchange at the master's step too, and
+    that exchange is within 10 % of the master's own in RMS."""
     path = write_ssp(tmp_path / "engines.ssp", engine_cases(MASTER_STEP), default=COMPARED)
     runs = run_all(path, tmp_path, MASTER_STEP, ("libcosim",))
-    (code, log, ref), (code_lc, log_lc, res) = runs["ours"], runs["libcosim"]
-    assert code == 0 and code_lc == 0, (log + log_lc)[-3000:]
-    m = window_metrics(res["t"], res["y"], ref["t"], ref["y"])
+    assert_within(compared(runs, "libcosim", "jacobi"), **SAME_EXCHANGE)
+    m = compared(runs, "jacobi", "ours")
     assert abs(m["rms"] / m["rms_ref"] - 1) <= 0.1, m
 
 
@@ -370,8 +414,9 @@ def test_ecos_command_line_engine_without_a_fitting_python_says_why(engine_ssp, 
 
 
 def compare(step, fmu_folder=None):
-    """Print the agreement of every engine with the master at communication step ``step``
-    [s], with the FMUs ``<fmu_folder>/<name>.fmu`` (default: the project's)."""
+    """Print the agreement of every engine with the master in the Jacobi exchange (the
+    engines') and in its own (Gauss-Seidel) at communication step ``step`` [s], with the
+    FMUs ``<fmu_folder>/<name>.fmu`` (default: the project's)."""
     import tempfile
     fmus = fmu_folder and {n: Path(fmu_folder) / f"{n}.fmu" for n in set(master.INSTANCES.values())}
     with tempfile.TemporaryDirectory() as folder:
@@ -379,26 +424,35 @@ def compare(step, fmu_folder=None):
         path = write_ssp(folder / "engines.ssp", engine_cases(step), default=COMPARED,
                              fmus=fmus)
         results = run_all(path, folder, step)
-    code, log, ref = results["ours"]
-    if code != 0:
-        print(f"h = {step:g} s: the master failed: {log.strip().splitlines()[-1]}")
-        return
-    for engine in ENGINES:
+    for reference in ("jacobi", "ours"):
+        code, log, ref = results[reference]
+        if code != 0:
+            print(f"h = {step:g} s: the master ({reference}) failed: "
+                  f"{log.strip().splitlines()[-1]}")
+            return
+    for engine in ("jacobi",) + ENGINES:
         code, log, res = results[engine]
         if code != 0:
             lines = log.strip().splitlines()
             why = next((line for line in reversed(lines) if "Error" in line), lines[-1])
             print(f"h = {step:g} s {engine}: failed: {why[:300]}")
             continue
-        try:
-            m = window_metrics(res["t"], res["y"], ref["t"], ref["y"])
-        except ValueError as exc:
-            print(f"h = {step:g} s {engine}: {exc}")
-            continue
-        print(f"h = {step:g} s {engine}: az RMS {m['rms']:.4g} m/s2 ({m['rms'] / m['rms_ref'] - 1:+.1%}"
-              f" against {m['rms_ref']:.4g}), peak {m['peak']:.4g} m/s2 "
-              f"({m['peak'] / m['peak_ref'] - 1:+.1%} against {m['peak_ref']:.4g}), "
-              f"largest chassis.z difference {m['dz'] * 1e3:.3g} mm")
+        for reference in ("jacobi", "ours")[engine == "jacobi":]:
+            ref = results[reference][2]
+            try:
+                m = window_metrics(res["t"], res["y"], ref["t"], ref["y"])
+            except ValueError as exc:
+                print(f"h = {step:g} s {engine}: {exc}")
+                break
+            print(f"h = {step:g} s {engine} against the master's {EXCHANGE_NAMES[reference]}: "
+                  f"az RMS {m['rms']:.4g} m/s2 ({m['rms'] / m['rms_ref'] - 1:+.2e} relative, "
+                  f"against {m['rms_ref']:.4g}), peak {m['peak']:.4g} m/s2 "
+                  f"({m['peak'] / m['peak_ref'] - 1:+.2e} against {m['peak_ref']:.4g}), "
+                  f"largest chassis.z difference {m['dz']:.3g} m")
+
+
+#: The master's runs by the exchange they name.
+EXCHANGE_NAMES = {"jacobi": "Jacobi exchange", "ours": "Gauss-Seidel exchange"}
 
 
 def compare_archive(folder):

@@ -1,7 +1,7 @@
 """The spatial system as an SSP archive (issue 28) in engines we did not write: libcosim
-(libcosimpy) and Ecos (ecospy) run it at its declared step and agree with our master
-within 10 % in peak and 5 % in RMS of the centroid's vertical acceleration over the
-analysis window; `python -m cosim.ssp check` and `python cosim/run.py --ssp` take it.
+(libcosimpy) and Ecos (ecospy) run it at its declared step and give our master's
+numbers in their (Jacobi) exchange, which is within 10 % in peak and 5 % in RMS of the
+centroid's vertical acceleration of the master's own over the analysis window; `python -m cosim.ssp check` and `python cosim/run.py --ssp` take it.
 Each engine runs in its own process (tests/test_engines_ssp.py's runners)."""
 import json
 import subprocess
@@ -30,15 +30,25 @@ def archive(tmp_path_factory):
 
 
 def window_figures(t, az):
-    inside = (t >= WINDOW[0]) & (t <= WINDOW[1])
+    inside = (t >= WINDOW[0] - 1e-9) & (t <= WINDOW[1] + 1e-9)  # the times as summed
     return float(np.sqrt(np.mean(az[inside] ** 2))), float(np.max(np.abs(az[inside])))
 
 
 @pytest.fixture(scope="module")
 def ours(archive):
-    _, result = simulate_ssp(archive, SET, max_time=STOP)
-    assert result.case.rover == "spatial" and result.case.step == standard_step()
-    return window_figures(result["time"], result["rover.chassis.az"])
+    """{exchange: (RMS, peak) of chassis.az over WINDOW} of our master in its two
+    exchanges (cosim.master.EXCHANGES)."""
+    figures = {}
+    for exchange in master.EXCHANGES:
+        _, result = simulate_ssp(archive, SET, max_time=STOP, exchange=exchange)
+        assert result.case.rover == "spatial" and result.case.step == standard_step()
+        figures[exchange] = window_figures(result["time"], result["rover.chassis.az"])
+    return figures
+
+
+#: Relative: the engines against our master in their (Jacobi) exchange, the same calls in
+#: the same order (tests/test_engines_ssp.py's SAME_EXCHANGE).
+SAME_EXCHANGE = 1e-6
 
 
 @pytest.mark.parametrize("engine", ["libcosim", "ecos"])
@@ -50,8 +60,14 @@ def test_an_engine_runs_the_spatial_archive_as_our_master_does(archive, ours, en
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     data = np.load(out)
     rms, peak = window_figures(data["t"], data["y"][:, 1])  # chassis.az
-    assert rms == pytest.approx(ours[0], rel=RMS_TOLERANCE)
-    assert peak == pytest.approx(ours[1], rel=PEAK_TOLERANCE)
+    assert rms == pytest.approx(ours["jacobi"][0], rel=SAME_EXCHANGE)
+    assert peak == pytest.approx(ours["jacobi"][1], rel=SAME_EXCHANGE)
+
+
+def test_the_spatial_masters_two_exchanges_agree(ours):
+    jacobi, own = ours["jacobi"], ours["gauss-seidel"]
+    assert jacobi[0] == pytest.approx(own[0], rel=RMS_TOLERANCE)
+    assert jacobi[1] == pytest.approx(own[1], rel=PEAK_TOLERANCE)
 
 
 def test_the_spatial_archive_is_checked_and_runs_from_the_command_line(archive, tmp_path):

@@ -100,18 +100,21 @@ def test_write_refuses_a_bad_output_name(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
-def test_run_with_ssp_equals_the_command_line_case(tmp_path):
+@pytest.mark.parametrize("exchange", master.EXCHANGES)
+def test_run_with_ssp_equals_the_command_line_case(tmp_path, exchange):
     """The same case through --ssp/--parameter-set (the SSP's copies of the FMUs) and
     through the ordinary options gives the same time series, bit for bit, and the same
-    outcome (a run an FMU stops, exit 1, must stop at the same step)."""
+    outcome (a run an FMU stops, exit 1, must stop at the same step), in either of the
+    master's exchanges (the master's choice, which --ssp takes)."""
     # one SSP has one step: that of the standard sets (obstacle_one_side's 10 ms)
     case = master.Case(surface="rough_mare", speed=400.0, length=0.2, seed=3,
                        step=standard_step())
     path = write_ssp(tmp_path / "short.ssp", {"short": case, **standard_cases()})
-    by_ssp = run(RUN, "--ssp", path, "--parameter-set", "short", "--out", tmp_path / "a", "--quiet")
+    by_ssp = run(RUN, "--ssp", path, "--parameter-set", "short", "--out", tmp_path / "a",
+                 "--quiet", "--exchange", exchange)
     by_options = run(RUN, "--surface", "rough_mare", "--speed", "400", "--length", "0.2",
                      "--seed", "3", "--step", repr(standard_step()), "--out", tmp_path / "b",
-                     "--quiet")
+                     "--quiet", "--exchange", exchange)
     assert by_ssp.returncode == by_options.returncode
     assert by_ssp.returncode in (0, 1), by_ssp.stderr
     assert by_ssp.stderr.replace(str(tmp_path / "a"), "") == \
@@ -127,7 +130,9 @@ def test_run_with_ssp_equals_the_command_line_case(tmp_path):
             == {k: v for k, v in summary_b.items() if k not in how})
     assert (summary_a["backend"], summary_b["backend"]) == ("ssp", "fmi")
     assert summary_a["ssp"]["parameter_set"] == "short"
-    assert summary_a["rerun"].endswith("--parameter-set short")
+    assert summary_a["rerun"].endswith("--parameter-set short" if exchange == "gauss-seidel"
+                                       else f"--parameter-set short --exchange {exchange}")
+    assert summary_a["exchange"] == exchange
     for name, fmu in summary_a["fmus"].items():
         assert fmu["sha256"] == summary_b["fmus"][name]["sha256"]
     # the FMUs were extracted into the output folder and removed again

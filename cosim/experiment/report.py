@@ -88,6 +88,7 @@ def levels_of(row):
     p = row["parameters"]
     levels = {name: p[name] for name in ("surface", "speed", "length", "step", "soil", "seed")}
     levels["rover"] = p.get("rover", "planar")
+    levels["exchange"] = p.get("exchange", "gauss-seidel")
     levels["backend"] = row["backend"]
     for instance, values in sorted(p["settings"].items()):
         for variable, value in sorted(values.items()):

@@ -24,7 +24,7 @@ are the full factorial of the levels.
     "wheels.soil.c" = [100.0, 170.0]
 
 Names are the fields of ``cosim.master.Case`` (surface, speed [m/h], length [m], seed,
-step [s], soil) or ``INSTANCE.VARIABLE`` for any FMU parameter, INSTANCE being terrain,
+step [s], soil, rover, exchange) or ``INSTANCE.VARIABLE`` for any FMU parameter, INSTANCE being terrain,
 wheel1, wheel2, wheel3, wheels (all three wheels) or rover. FMU parameter names must be
 quoted keys: an unquoted dotted key makes nested tables in TOML.
 
@@ -51,7 +51,7 @@ from cosim.outputs.time_series import TIMESERIES, check_timeseries
 from cosim.runs import (RESERVED, Run, canonical, is_number, parse_mount, run_key,
                         with_mounts)
 
-CASE_FIELDS = ("surface", "speed", "length", "seed", "step", "soil", "rover")
+CASE_FIELDS = ("surface", "speed", "length", "seed", "step", "soil", "rover", "exchange")
 #: The instances a setting may name: the planar system's, the spatial one's (cosim.spatial),
 #: and the groups ("wheels": every wheel of the run's system).
 GROUP_INSTANCES = tuple(dict.fromkeys([name for s in systems.SYSTEMS.values()
@@ -171,9 +171,12 @@ def check_value(name, value):
         if not is_number(value) or not math.isfinite(value):
             raise SpecError(f"value {value!r} is not a finite number")
         return value
-    if name in ("surface", "soil", "rover"):
+    if name in ("surface", "soil", "rover", "exchange"):
         if not isinstance(value, str):
             raise SpecError(f"value {value!r} is not a string")
+        if name == "exchange" and value not in master.EXCHANGES:
+            raise SpecError(f"unknown exchange {value!r}: valid exchanges are "
+                            f"{', '.join(master.EXCHANGES)}")
         if name == "rover" and value not in master.ROVERS:
             raise SpecError(f"unknown rover {value!r}: valid rovers are "
                             f"{', '.join(master.ROVERS)}")
@@ -377,6 +380,8 @@ def run_parameters(values):
         parameters["step"] = master.default_step(parameters["surface"])
     if parameters["rover"] == "planar":  # a planar run keeps the key it had before the
         del parameters["rover"]          # spatial rover (runs.with_rover)
+    if parameters["exchange"] == "gauss-seidel":  # runs.with_exchange
+        del parameters["exchange"]
     return parameters
 
 

@@ -65,8 +65,11 @@ def simulate_case(system, case, workdir=None, progress=None, max_time=None, reco
                                 record=record)
 
 
-def simulate_ssp(path, parameter_set=None, workdir=None, progress=None, max_time=None):
+def simulate_ssp(path, parameter_set=None, workdir=None, progress=None, max_time=None,
+                 exchange="gauss-seidel"):
     """Run parameter set ``parameter_set`` of an SSP (:func:`load_case`) with the master
-    (:func:`simulate_case`); returns (set name, master.Result)."""
+    (:func:`simulate_case`) in its exchange ``exchange`` (master.EXCHANGES: the
+    master's choice, not the archive's); returns (set name, master.Result)."""
     system, name, case = load_case(path, parameter_set)
+    case.exchange = exchange
     return name, simulate_case(system, case, workdir, progress, max_time)
