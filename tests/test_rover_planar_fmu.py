@@ -125,6 +125,8 @@ def test_rover_state_continues_bit_for_bit_in_another_rover(native):
     ("wheel[3].dMy_domega", math.nan, "input 'wheel[3].dMy_domega' = nan is not a finite"),
     ("wheel[2].dFz_dvx", -math.inf, "input 'wheel[2].dFz_dvx' = -inf is not a finite"),
     ("speed_command", 3.0, "input 'speed_command' = 3 m/s is out of range"),
+    ("wheel[2].floor_dz", 1e-4, "input 'wheel[2].floor_dz' = 0.0001 m is out of range"),
+    ("wheel[1].yield_dz", 1e-4, "input 'wheel[1].yield_dz' = 0.0001 m is out of range"),
 ])
 def test_bad_input_is_fmi2error_with_message(instance, name, value, text):
     instance.inst.set(SETTLED)

@@ -70,6 +70,10 @@ LOAD_STARTS = {"z0": 0.146, "v_min": 0.01}
 #: negative (WheelSoil's slip_v_min is > 0; 0 only where unconnected, as a host that
 #: starts its connectors at 0.0 passes it with T_friction = T_max = 0: no law).
 LOAD_MINIMA = {"v_min": 0.0}
+#: Upper bounds of the load inputs that have one: the height changes of the soil's law are
+#: downward (WheelSoil's yield.dz and floor.dz are <= 0); a positive one would put the
+#: frontier or the floor above the wheel.
+LOAD_MAXIMA = {"yield_dz": 0.0, "floor_dz": 0.0}
 
 #: Default speed command: 200 m/h (the paper's straight-driving speed) [m/s].
 SPEED_200_M_PER_H = 200.0 / 3600.0
@@ -154,7 +158,8 @@ class RoverSlave(LunarSlave):
         for i in wheel_ids:
             for key, unit, text in load_inputs:
                 self.input(f"wheel[{i}].{key}", LOAD_STARTS.get(key, 0.0), unit=unit,
-                           description=text.format(i=i), min=LOAD_MINIMA.get(key))
+                           description=text.format(i=i), min=LOAD_MINIMA.get(key),
+                           max=LOAD_MAXIMA.get(key))
         for i in wheel_ids:
             self.output(f"query[{i}].x", unit="m",
                         description=f"terrain query abscissa of wheel {i}: its centre x")
