@@ -457,19 +457,25 @@ EXCHANGE_NAMES = {"jacobi": "Jacobi exchange", "ours": "Gauss-Seidel exchange"}
 
 def compare_archive(folder):
     """Print, for the archive ``python -m cosim.ssp write`` writes (into ``folder``), run
-    at the step it declares, set rough_mare_200, every engine's peak and RMS of
-    chassis.az against our master's over the master's analysis window."""
+    at the step it declares, set rough_mare_200, our master's peak and RMS of chassis.az
+    over its analysis window in each of its exchanges, and every engine's against our
+    master in the engine's exchange (Jacobi) and in its own (Gauss-Seidel)."""
     from cosim.outputs import run_summary
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     path = write_ssp(folder / "rover.ssp", standard_cases())
-    _, ours = simulate_ssp(path, DEFAULT_SET)
-    figures = run_summary.summary(ours)
-    t0, t1 = figures["window_s"]
-    print(f"archive step {ours.case.step:g} s, window {t0:.4g} to {t1:.4g} s: ours peak "
-          f"{figures['peak_az_m_s2']:.4g} m/s2, RMS {figures['rms_az_m_s2']:.4g} m/s2", flush=True)
-    window = (ours["time"] >= t0 - 1e-9) & (ours["time"] <= t1 + 1e-9)
-    reference = ours["rover.chassis.az"][window]
+    reference = {}
+    for exchange in master.EXCHANGES:
+        _, ours = simulate_ssp(path, DEFAULT_SET, exchange=exchange)
+        figures = run_summary.summary(ours)
+        if exchange == "gauss-seidel":
+            t0, t1 = figures["window_s"]
+        window = (ours["time"] >= t0 - 1e-9) & (ours["time"] <= t1 + 1e-9)
+        az = ours["rover.chassis.az"][window]
+        reference[exchange] = np.max(np.abs(az)), np.sqrt(np.mean(az ** 2))
+        print(f"archive step {ours.case.step:g} s, window {t0:.4g} to {t1:.4g} s: ours "
+              f"({exchange}) peak {reference[exchange][0]:.4g} m/s2, RMS "
+              f"{reference[exchange][1]:.4g} m/s2", flush=True)
     for engine in ENGINES:
         out = folder / f"{engine}.npz"
         code, log, res = finish(subprocess.Popen(
@@ -482,9 +488,10 @@ def compare_archive(folder):
         mask = (res["t"] >= t0 - 1e-9) & (res["t"] <= t1 + 1e-9)
         az = res["y"][mask, 1]
         peak, rms = np.max(np.abs(az)), np.sqrt(np.mean(az ** 2))
-        peak_ref, rms_ref = np.max(np.abs(reference)), np.sqrt(np.mean(reference ** 2))
-        print(f"{engine}: peak {peak:.4g} m/s2 ({peak / peak_ref - 1:+.1%}), RMS {rms:.4g} m/s2 "
-              f"({rms / rms_ref - 1:+.1%})", flush=True)
+        print(f"{engine}: peak {peak:.4g} m/s2, RMS {rms:.4g} m/s2; against ours "
+              + ", ".join(f"({e}) {peak / p - 1:+.2e} and {rms / r - 1:+.2e}"
+                          for e, (p, r) in reference.items() if e != "feedthrough"),
+              flush=True)
 
 
 if __name__ == "__main__":
