@@ -248,3 +248,29 @@ def test_a_step_split_in_two_very_short_ones_moves_the_rover_alike():
         drive(model, ground, None, t_start=start, steps=[0.005], **WAVY)
         after.append(model["chassis.az"])
     assert all(abs(az - after[0]) < 0.1 for az in after[1:]), after
+
+
+#: A stiff, elastic stand-in ground (the soil's elastic contact is some 6e5 N/m).
+STIFF = StandInGround(stiffness=6e5, damping=2e3, traction=300.0, unload=6e5)
+
+
+@pytest.mark.parametrize("short", [1e-6, 2.8e-7, 5e-8])
+def test_a_short_step_after_long_ones_reads_the_acceleration_in_it(short):
+    """An error-controlled host shortens a step after 5 ms ones (PyFMI's Master tried
+    2.8e-7 s at t = 23.17 s of the archive's case). Chipmunk's solver leaves the joints a
+    velocity error after a 5 ms step, which a short step removed and read as its own
+    acceleration (this test measured -91, -330 and a discard at -1855 m/s2 at these
+    steps); the joints are now settled first (multibody.SETTLE_STEP): the chassis
+    and a mount point read the same acceleration at every such step, that of the motion
+    (about 1.5 m/s2 here)."""
+    model = make_rover(**{"mount[1].x": 0.2, "mount[1].z": 0.3})
+    drive(model, STIFF, t_end=2.0, h=0.005, **WAVY)
+    step = drive(model, STIFF, None, t_start=2.0, steps=[short],
+                 record=("chassis.az", "mount[1].az"), **WAVY)
+    reference = make_rover(**{"mount[1].x": 0.2, "mount[1].z": 0.3})
+    drive(reference, STIFF, t_end=2.0, h=0.005, **WAVY)
+    settled = drive(reference, STIFF, None, t_start=2.0, steps=[1e-5],
+                    record=("chassis.az", "mount[1].az"), **WAVY)
+    for name in ("chassis.az", "mount[1].az"):
+        assert abs(step[name][0]) < 10.0, step
+        assert step[name][0] == pytest.approx(settled[name][0], abs=0.05), (step, settled)

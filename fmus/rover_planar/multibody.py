@@ -90,6 +90,15 @@ TINY_STEP = 1e-9
 #: archives are all longer. Mirrored in rover_substeps.c (rover_step).
 SHORT_STEP = 1e-4
 SHORT_STEP_ITERATIONS = 100
+#: Before a communication step shorter than SHORT_STEP (and not shorter than TINY_STEP)
+#: the joints are first settled by one step of Chipmunk's solver this long [s], with no
+#: load (PlanarRover._settle_joints): it removes the joints' velocity error the step
+#: before left (at the rover's 10 iterations some 7e-5 m/s after 5 ms steps), which the
+#: short step would otherwise read as its own acceleration, that error over its length
+#: (237 m/s2 in 2.8e-7 s, a discard at 1330 m/s2 in 5e-8 s: steps of an error-controlled
+#: host). In it gravity moves a velocity by 1.6e-12 m/s and the bodies by 1e-13 m.
+#: Mirrored in rover_substeps.c (rover_step).
+SETTLE_STEP = 1e-12
 #: Bound on the separation of a pin joint's two anchor points [m].
 JOINT_GAP_LIMIT = 0.005
 
@@ -323,8 +332,10 @@ class PlanarRover:
         """
         n = substep_count(h, min(self.dt_max, self.stable_step(loads)))
         dt = h / n
-        self._hold_warm_start(dt)
         self.space.iterations = solver_iterations(self.iterations, h)
+        if h < SHORT_STEP:
+            self._settle_joints()
+        self._hold_warm_start(dt)
         if self.speed_loop is None:
             omega_ref = speed_command / self.radius
         else:  # sampled at the communication point, held over the step
@@ -342,6 +353,15 @@ class PlanarRover:
                                                          self.mounts))
         self._check_bounds(summary, *out[42:45])
         return summary
+
+    def _settle_joints(self):
+        """One step of SETTLE_STEP without load: the bodies' velocities onto the joints'
+        (the solver at the short steps' iterations), before a communication step shorter
+        than SHORT_STEP, so that the step's accelerations are those in it. The state it
+        leaves is the step's start (its accelerations, the mount points' included, are
+        measured from it)."""
+        lib.cpSpaceStep(self._space_ptr, SETTLE_STEP)
+        self._state = self._read_state()
 
     def _hold_warm_start(self, dt):
         """Never scale the joint solver's warm start up: where the last internal step

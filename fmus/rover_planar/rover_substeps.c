@@ -255,17 +255,28 @@ int rover_step(RoverStep* r, const double* in, double* out, double h) {
     if (!isfinite(h / dt_max)) return 1;
     long n = substep_count(h, dt_max);
     double dt = h / (double)n;
-    double loop_integral = r->loop_integral;
-    double omega_ref = r->speed_loop
-        ? rim_speed(r->loop_kp, r->loop_ki, r->loop_slip_max, &loop_integral, in[0],
-                    r->state[2], h) / r->radius
-        : in[0] / r->radius;
     Snapshot before;
     take(r, &before);
-    if (*r->space_dt < dt) *r->space_dt = dt;   /* PlanarRover._hold_warm_start */
     /* multibody.solver_iterations */
     *r->space_iterations = (int)(h >= r->short_step || r->iterations >= r->short_iterations
                                  ? r->iterations : r->short_iterations);
+    /* the step's start: the state, or after PlanarRover._settle_joints the bodies then */
+    double start[36];
+    for (int k = 0; k < 36; ++k) start[k] = r->state[k];
+    if (h < r->short_step) {
+        const double settle_step = 1e-12;  /* multibody.SETTLE_STEP */
+        Snapshot settled;
+        r->core->space_step(r->core->space, settle_step);
+        take(r, &settled);
+        for (int k = 0; k < 6; ++k)
+            for (int j = 0; j < 6; ++j) start[6 * k + j] = settled.body[k][j];
+    }
+    if (*r->space_dt < dt) *r->space_dt = dt;   /* PlanarRover._hold_warm_start */
+    double loop_integral = r->loop_integral;
+    double omega_ref = r->speed_loop
+        ? rim_speed(r->loop_kp, r->loop_ki, r->loop_slip_max, &loop_integral, in[0],
+                    start[2], h) / r->radius
+        : in[0] / r->radius;
     double integral[3] = {r->integral[0], r->integral[1], r->integral[2]};
     double sub[45];
     rover_substeps(r->core, loads, integral, omega_ref, dt, n, sub);
@@ -278,7 +289,7 @@ int rover_step(RoverStep* r, const double* in, double* out, double h) {
     /* rover_planar.mounts.mount_accelerations: from the chassis before and after */
     for (int j = 0; j < MOUNTS; ++j) {
         double vx0, vz0, vx1, vz1;
-        point_velocity(r->state, r->mount[2 * j], r->mount[2 * j + 1], &vx0, &vz0);
+        point_velocity(start, r->mount[2 * j], r->mount[2 * j + 1], &vx0, &vz0);
         point_velocity(s, r->mount[2 * j], r->mount[2 * j + 1], &vx1, &vz1);
         out[32 + 2 * j] = (vx1 - vx0) / h;
         out[33 + 2 * j] = (vz1 - vz0) / h;
