@@ -36,10 +36,10 @@ def window_figures(t, az):
 
 @pytest.fixture(scope="module")
 def ours(archive):
-    """{exchange: (RMS, peak) of chassis.az over WINDOW} of our master in its two
-    exchanges (cosim.master.EXCHANGES)."""
+    """{exchange: (RMS, peak) of chassis.az over WINDOW} of our master in its own
+    exchange and in the engines' (cosim.master.EXCHANGES)."""
     figures = {}
-    for exchange in master.EXCHANGES:
+    for exchange in ("gauss-seidel", "jacobi"):
         _, result = simulate_ssp(archive, SET, max_time=STOP, exchange=exchange)
         assert result.case.rover == "spatial" and result.case.step == standard_step()
         figures[exchange] = window_figures(result["time"], result["rover.chassis.az"])
