@@ -232,6 +232,26 @@ def test_linearization_with_memory_equals_finite_differences():
                 (output, state)
 
 
+def test_the_laws_height_changes_are_downward_within_the_declared_bound():
+    """yield.dz and floor.dz are <= 0 (their max in the model description, and the
+    rovers' inputs' bound), on the reloading line, in a rut and above the floor
+    (floor.dz < 0 there), on slopes of either sign."""
+    model = WheelSoilModel(WHEEL, LRV, 5.0, 0.01)
+    rng = random.Random(5)
+    above = 0
+    for state in memory_states(rng, 60):
+        f = model.evaluate(*state)
+        circle = f.sinkage + R - f.contact_radius
+        lifted = state[:10] + [circle + rng.uniform(1.5, 4.0) * f.memory_pressure / DEFAULT.k0,
+                               0.0]
+        for g in (f, model.evaluate(*lifted)):
+            assert g.yield_offset <= 0.0 and g.floor_offset <= 0.0, state
+            if g.normal_force == 0.0 and g.unload_stiffness > 0.0:
+                assert g.floor_offset < 0.0
+                above += 1
+    assert above > 10
+
+
 def test_the_two_slope_law_holds_the_slopes_either_side_of_the_depth_remembered():
     """Pressing plastically, the rover gets the Bekker slope (the stiffness itself) and
     the elastic one of unloading from there (the reloading line through the point); on

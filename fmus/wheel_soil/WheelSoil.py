@@ -183,6 +183,10 @@ OUTPUTS = (
      "without load: unload.* and yield.* are then the law below; 0 elsewhere; the "
      "rover's floor_dz)"),
 )
+#: Upper bounds of the outputs that have one: the height changes of the soil's law are
+#: downward (ContactForces.yield_offset and floor_offset; the rovers' yield_dz and
+#: floor_dz have the same bound).
+OUTPUT_MAXIMA = {"yield.dz": 0.0, "floor.dz": 0.0}
 #: The partial derivatives among the outputs: {output: {wheel state: (sign, output that
 #: is sign x d output / d wheel.<state>)}} (stiffness is -dFz/dz, damping -dFz/dvz).
 JACOBIAN = {"force.x": {"z": (1.0, "dFx_dz"), "vx": (1.0, "dFx_dvx"), "vz": (1.0, "dFx_dvz"),
@@ -260,7 +264,7 @@ class WheelSoil(LunarSlave):
             self.input(name, start, unit=unit, description=description)
         for name, _, unit, description in OUTPUTS:
             self.output(name, unit=unit, description=description,
-                        depends=MODEL_INPUTS + ("wheel.x",))
+                        max=OUTPUT_MAXIMA.get(name), depends=MODEL_INPUTS + ("wheel.x",))
         for name, unit, description in LATERAL:
             self.output(name, unit=unit, description=description,
                         depends=MODEL_INPUTS + ("wheel.x", LATERAL_INPUT[0]))
