@@ -437,7 +437,8 @@ def compare(step, fmu_folder=None):
             why = next((line for line in reversed(lines) if "Error" in line), lines[-1])
             print(f"h = {step:g} s {engine}: failed: {why[:300]}")
             continue
-        for reference in ("jacobi", "ours")[engine == "jacobi":]:
+        references = ("ours",) if engine == "jacobi" else ("jacobi", "ours")
+        for reference in references:
             ref = results[reference][2]
             try:
                 m = window_metrics(res["t"], res["y"], ref["t"], ref["y"])

@@ -250,12 +250,6 @@ static void lateral_force(const Core* p, double v_lateral, double v_tangent, dou
     out[4] = dforce_dvy;
 }
 
-/*
- * One evaluation: state = z, vx, vz, omega, angle, ground height, slope, sinkage_slip
- * (the state s_f). out: the 27
- * fields of ContactForces in their order. Returns 0, or 1 when the sinkage reaches the
- * wheel radius (out[15] holds the sinkage; the caller raises SinkageOutOfRange).
- */
 /* WheelSoilModel._approach: the two-slope law below a wheel above the rebounded floor
  * (out[30..32] and out[35], floor_offset) */
 static void approach(const Core* p, double at_depth, double remembered, double depth,
@@ -271,6 +265,13 @@ static void approach(const Core* p, double at_depth, double remembered, double d
     out[35] = -(floor_ - circle) / cos_s;
 }
 
+/*
+ * One evaluation: state = z, vx, vz, omega, angle, ground height, slope, sinkage_slip
+ * (the state s_f), rut depth, rut pressure, own depth, own travel (STATE_SIZE, the
+ * arguments of WheelSoilModel.evaluate). out: the OUT_SIZE fields of ContactForces in
+ * their order. Returns 0, or 1 when the sinkage reaches the wheel radius (out[15] holds
+ * the sinkage; the caller raises SinkageOutOfRange).
+ */
 int wheel_soil_evaluate(const Core* p, const double* state, double* out) {
     double z = state[0], vx = state[1], vz = state[2], omega = state[3], angle = state[4];
     double ground_height = state[5], slope = state[6];
