@@ -96,8 +96,14 @@ EXCHANGES = ("gauss-seidel", "jacobi", "feedthrough")
 MPH = 1.0 / 3600.0  # 1 m/h in m/s
 
 WHEEL_STATE = ("x", "z", "vx", "vz", "omega", "angle")
-#: A wheel's inputs: its state, then the ground height and slope under it.
-WHEEL_INPUTS = tuple(f"wheel.{s}" for s in WHEEL_STATE) + ("ground.height", "ground.slope")
+#: A wheel's inputs: its state, then the ground height and slope under it and the
+#: abscissa they were answered at (the terrain's origin.x[i]; with ground.from_x, the
+#: wheel takes the plane from there to its own wheel.x: WHEEL_GROUND).
+WHEEL_INPUTS = (tuple(f"wheel.{s}" for s in WHEEL_STATE)
+                + ("ground.height", "ground.slope", "ground.x"))
+#: The wheels' setting that makes them read ground.x (WheelSoil's ground.from_x): in the
+#: Jacobi exchange the terrain's outputs were answered at the abscissa of the step before.
+WHEEL_GROUND = {"ground.from_x": 1}
 #: The soil load's Jacobian with respect to the wheel state (z, vx, vz, omega).
 LOAD_JACOBIAN = ("dFx_dz", "dFx_dvx", "dFx_dvz", "dFx_domega", "dFz_dvx", "dFz_domega",
                  "dMy_dz", "dMy_dvx", "dMy_dvz", "dMy_domega")
@@ -144,6 +150,9 @@ ROVER_RECORD = (("chassis.x", "chassis.z", "chassis.vx", "chassis.pitch", "chass
                 + tuple(f"motor[{i}].torque" for i in WHEELS) + ROVER_MOUNTS)
 ROVER_INPUTS = tuple(f"wheel[{i}].{s}" for i in WHEELS for s in ROVER_LOADS)
 TERRAIN_OUT = tuple(f"height[{i}]" for i in WHEELS) + tuple(f"slope[{i}]" for i in WHEELS)
+#: What is got from the terrain per step: TERRAIN_OUT (recorded), then the abscissae
+#: they were answered at (not recorded: the rover's query[i].x of the step, or before).
+TERRAIN_GOT = TERRAIN_OUT + tuple(f"origin.x[{i}]" for i in WHEELS)
 
 
 def connections():
@@ -155,6 +164,7 @@ def connections():
         links.append(("rover", f"query[{i}].x", "terrain", f"x[{i}]"))
         links.append(("terrain", f"height[{i}]", wheel, "ground.height"))
         links.append(("terrain", f"slope[{i}]", wheel, "ground.slope"))
+        links.append(("terrain", f"origin.x[{i}]", wheel, "ground.x"))
         links += [("rover", f"wheel[{i}].{s}", wheel, f"wheel.{s}") for s in WHEEL_STATE]
         links += [(wheel, out, "rover", f"wheel[{i}].{inp}")
                   for out, inp in zip(WHEEL_FORCES + WHEEL_ORIGIN, ROVER_LOADS)]
@@ -251,8 +261,9 @@ class Case:
         params = {name: {} for name in INSTANCES}
         params["terrain"].update(surface=SURFACES[self.surface], seed=int(self.seed),
                                  length=float(self.length))
-        if self.soil is not None:
-            for i in WHEELS:
+        for i in WHEELS:
+            params[f"wheel{i}"].update(WHEEL_GROUND)
+            if self.soil is not None:
                 params[f"wheel{i}"]["soil.set"] = self.soil_code(soil_codes)
         for j, (_, x, z) in enumerate(check_mounts(self.mounts), start=1):
             params["rover"].update({f"mount[{j}].x": x, f"mount[{j}].z": z})
@@ -679,7 +690,7 @@ def _run(case, handles, params, progress, max_time, record):
     rover_outputs = rover.getter(ROVER_RECORD + ROVER_QUERY + ROVER_WHEEL)
     rover_forces = rover.setter(ROVER_INPUTS)
     terrain_query = terrain.setter(tuple(f"x[{i}]" for i in WHEELS))
-    terrain_ground = terrain.getter(TERRAIN_OUT)
+    terrain_ground = terrain.getter(TERRAIN_GOT)
     wheel_inputs = [w.setter(WHEEL_INPUTS) for w in wheels]
     # the recorded outputs, then the rest of the coupling values (the expansion point is
     # not recorded: in this scheme it is the rover's wheel state at t_k, which is)
@@ -693,15 +704,16 @@ def _run(case, handles, params, progress, max_time, record):
     n_rover = n_direct + len(ROVER_WHEEL)
     n_out = len(WHEEL_GOT)
     c_ground = n_rover
-    c_wheel = [c_ground + len(TERRAIN_OUT) + n_out * j for j in range(3)]
+    c_wheel = [c_ground + len(TERRAIN_GOT) + n_out * j for j in range(3)]
     width = c_wheel[-1] + n_out
     rover_out, ground_out = slice(0, n_rover), slice(c_ground, c_wheel[0])
     wheel_out = [slice(c, c + n_out) for c in c_wheel]
     query = slice(len(ROVER_RECORD), n_direct)
     rear_x = query.start + 2
-    # wheel j's inputs: its state, then the ground height and slope under it
+    # wheel j's inputs: its state, then the ground height, slope and abscissa under it
     wheel_gather = np.array([list(range(n_direct + 6 * j, n_direct + 6 * j + 6))
-                             + [c_ground + j, c_ground + 3 + j] for j in range(3)])
+                             + [c_ground + j, c_ground + 3 + j, c_ground + 6 + j]
+                             for j in range(3)])
     # the rover's load inputs: per wheel the forces and the expansion point with the
     # soil's law (WHEEL_FORCES + WHEEL_ORIGIN), found by name in what was got
     forces_gather = np.array([c + WHEEL_GOT.index(name) for c in c_wheel
@@ -745,7 +757,7 @@ def _run(case, handles, params, progress, max_time, record):
     # handles are FMUs' (_CompiledSteps), else by the Python loop (_python_calls).
     before = ([("get", rover, ROVER_RECORD + ROVER_QUERY + ROVER_WHEEL, rover_out),
                ("set", terrain, tuple(f"x[{i}]" for i in WHEELS), query),
-               ("step", terrain), ("get", terrain, TERRAIN_OUT, ground_out)]
+               ("step", terrain), ("get", terrain, TERRAIN_GOT, ground_out)]
               + [("set", w, WHEEL_INPUTS, gather) for w, gather in zip(wheels, wheel_gather)]
               + [call for j, (w, out) in enumerate(zip(wheels, wheel_out))
                  for call in ([("set", w, WHEEL_LEAD, lead_gather[j - 1])] if j else [])

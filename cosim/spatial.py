@@ -41,7 +41,8 @@ def wheel_ahead(i):
 
 
 WHEEL_STATE = master.WHEEL_STATE + ("vy",)
-WHEEL_INPUTS = tuple(f"wheel.{s}" for s in WHEEL_STATE) + ("ground.height", "ground.slope")
+WHEEL_INPUTS = (tuple(f"wheel.{s}" for s in WHEEL_STATE)
+                + ("ground.height", "ground.slope", "ground.x"))
 #: The lateral outputs of a wheel and the rover inputs they connect to, in order.
 LATERAL_OUT = ("force.y", "dFy_dz", "dFy_dvx", "dFy_dvz", "dFy_dvy", "origin.vy")
 LATERAL_IN = ("Fy", "dFy_dz", "dFy_dvx", "dFy_dvz", "dFy_dvy", "vy0")
@@ -58,7 +59,7 @@ ROVER_RECORD = (("chassis.x", "chassis.y", "chassis.z", "chassis.vx", "chassis.v
                         for axis in ("ax", "ay", "az")))
 ROVER_QUERY = tuple(f"query[{i}].x" for i in WHEELS)
 ROVER_WHEEL = tuple(f"wheel[{i}].{s}" for i in WHEELS for s in WHEEL_STATE)
-TERRAIN_OUT = master.TERRAIN_OUT
+TERRAIN_GOT = master.TERRAIN_GOT
 
 
 def connections():
@@ -71,6 +72,7 @@ def connections():
         links.append(("rover", f"query[{i}].x", terrain, f"x[{j}]"))
         links.append((terrain, f"height[{j}]", wheel, "ground.height"))
         links.append((terrain, f"slope[{j}]", wheel, "ground.slope"))
+        links.append((terrain, f"origin.x[{j}]", wheel, "ground.x"))
         links += [("rover", f"wheel[{i}].{s}", wheel, f"wheel.{s}") for s in WHEEL_STATE]
         links += [(wheel, out, "rover", f"wheel[{i}].{inp}")
                   for out, inp in zip(master.WHEEL_FORCES + master.WHEEL_ORIGIN + LATERAL_OUT,
@@ -94,8 +96,9 @@ def parameters(case, soil_codes):
     for terrain, side in TRACKS.items():
         params[terrain].update(surface=master.SURFACES[case.surface], seed=int(case.seed),
                                length=float(case.length), **{"track.side": side})
-    if case.soil is not None:
-        for i in WHEELS:
+    for i in WHEELS:
+        params[f"wheel{i}"].update(master.WHEEL_GROUND)
+        if case.soil is not None:
             params[f"wheel{i}"]["soil.set"] = case.soil_code(soil_codes)
     master.apply_settings(params, case.settings, GROUPS)
     return params
@@ -120,7 +123,7 @@ def run(case, handles, params, progress, max_time, record):
     # the raw record line: the rover's outputs, each terrain's, then each wheel's
     n_direct = len(ROVER_RECORD) + len(ROVER_QUERY)
     n_rover = n_direct + len(ROVER_WHEEL)
-    n_ground = len(TERRAIN_OUT)
+    n_ground = len(TERRAIN_GOT)
     c_ground = [n_rover + n_ground * t for t in range(len(terrains))]
     n_out = len(WHEEL_GOT)
     c_wheel = [c_ground[-1] + n_ground + n_out * j for j in range(len(WHEELS))]
@@ -134,9 +137,9 @@ def run(case, handles, params, progress, max_time, record):
     n_state = len(WHEEL_STATE)
 
     def ground(i):
-        """Line indices of the height and the slope under wheel i."""
+        """Line indices of the height, the slope and their abscissa under wheel i."""
         t, j = list(TRACKS).index(side_of(i)[0]), side_of(i)[1]
-        return [c_ground[t] + j - 1, c_ground[t] + 3 + j - 1]
+        return [c_ground[t] + j - 1, c_ground[t] + 3 + j - 1, c_ground[t] + 6 + j - 1]
 
     wheel_gather = [np.array(list(range(n_direct + n_state * (i - 1),
                                         n_direct + n_state * i)) + ground(i)) for i in WHEELS]
@@ -164,7 +167,7 @@ def run(case, handles, params, progress, max_time, record):
         for terrain, at, out in zip(terrains, queries, ground_out):
             terrain.setter(tuple(f"x[{j}]" for j in (1, 2, 3)))(line[at])
             terrain.exit()
-            line[out] = terrain.getter(TERRAIN_OUT)()
+            line[out] = terrain.getter(TERRAIN_GOT)()
         for w, gather, out in zip(wheels, wheel_gather, wheel_out):
             w.setter(WHEEL_INPUTS)(line[gather])
             w.exit()
@@ -177,7 +180,7 @@ def run(case, handles, params, progress, max_time, record):
     before = [("get", rover, rover_names, rover_out)]
     for terrain, at, out in zip(terrains, queries, ground_out):
         before += [("set", terrain, ("x[1]", "x[2]", "x[3]"), at), ("step", terrain),
-                   ("get", terrain, TERRAIN_OUT, out)]
+                   ("get", terrain, TERRAIN_GOT, out)]
     before += [("set", w, WHEEL_INPUTS, gather) for w, gather in zip(wheels, wheel_gather)]
     for i, w, out in zip(WHEELS, wheels, wheel_out):
         if i in lead_gather:

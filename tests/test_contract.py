@@ -108,4 +108,4 @@ def contract_connections():
 def test_master_connections_equal_the_contract():
     from cosim.master import connections
     assert set(connections()) == contract_connections()
-    assert len(connections()) == 3 * 39 + 2 * 3
+    assert len(connections()) == 3 * 40 + 2 * 3

@@ -13,9 +13,10 @@ from cosim.fmi_host import FmuCallError, FmuInstance
 STATES = {
     "TerrainProfile": ({"surface": 2, "seed": 3},
                        {"x[1]": 3.1, "x[2]": 2.6, "x[3]": 2.1}),
-    "WheelSoil": ({}, {"wheel.x": 1.0, "wheel.z": 0.14, "wheel.vx": 0.05, "wheel.vz": -0.01,
-                       "wheel.omega": 0.45, "wheel.angle": 0.1, "ground.height": 0.0,
-                       "ground.slope": 0.1, "wheel.vy": 0.004}),
+    "WheelSoil": ({"ground.from_x": 1},
+                  {"wheel.x": 1.0, "wheel.z": 0.14, "wheel.vx": 0.05, "wheel.vz": -0.01,
+                   "wheel.omega": 0.45, "wheel.angle": 0.1, "ground.height": 0.0,
+                   "ground.slope": 0.1, "ground.x": 0.999, "wheel.vy": 0.004}),
     "RoverPlanar": ({}, {"wheel[1].Fz": 100.0, "wheel[2].Fz": 100.0, "wheel[3].Fz": 100.0,
                          "wheel[1].kz": 5e3, "wheel[2].kz": 5e3, "wheel[3].kz": 5e3}),
     "RoverSpatial": ({"mount[2].x": 0.3, "mount[2].y": -0.2, "mount[2].z": 0.25},

@@ -74,7 +74,7 @@ def test_the_spatial_archive_is_checked_and_runs_from_the_command_line(archive, 
     check = subprocess.run([sys.executable, "-m", "cosim.ssp", "check", str(archive)],
                            cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert check.returncode == 0, check.stderr
-    assert "9 components, 288 connections" in check.stdout
+    assert "9 components, 294 connections" in check.stdout
     run = subprocess.run([sys.executable, "cosim/run.py", "--ssp", str(archive),
                           "--outputs", "summary", "--out", str(tmp_path / "run")],
                          cwd=ROOT, capture_output=True, text=True, timeout=600)

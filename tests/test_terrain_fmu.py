@@ -155,6 +155,10 @@ def test_built_fmu_answers_the_profile_queries(instance):
     heights, slopes, _ = rim_contact(profile, xs, 0.15)     # the default wheel.radius
     assert values == pytest.approx(heights.tolist() + slopes.tolist() + [profile.rms],
                                    abs=1e-15)
+    # with each answer the abscissa it was answered at (a wheel's ground.x)
+    assert inst.get([f"origin.x[{i}]" for i in (1, 2, 3)]) == list(xs)
+    inst.set("x[2]", 3.4)
+    assert inst.get(["origin.x[2]"]) == [3.4]  # between steps: at the input just set
 
 
 def test_built_fmu_query_outside_is_ok_with_a_message_and_flat_continuation(instance):

@@ -119,6 +119,11 @@ def case_from_parameters(values, step, kind="planar"):
         case.soil = names[int(soils.pop())]
         for i in wheels:
             del values[f"wheel{i}"]["soil.set"]
+    for i in wheels:  # the system's own setting of the wheels (a case's parameters)
+        wheel = values.get(f"wheel{i}", {})
+        for var, value in master.WHEEL_GROUND.items():
+            if var in wheel and wheel[var] == value:
+                del wheel[var]
     case.settings = {name: v for name, v in values.items() if v}
     return case
 

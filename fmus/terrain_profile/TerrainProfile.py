@@ -4,7 +4,9 @@ Parameters build the profile once, in exitInitializationMode
 (:func:`terrain_profile.profile.build_profile`); every step then answers three
 queries: the contact plane of a rigid rim of radius ``wheel.radius`` centred above each
 query abscissa (:class:`terrain_profile.rim_envelope.RimEnvelope`, compiled where built;
-0: the profile point).
+0: the profile point), with the abscissa it answered at (``origin.x[i]``: where a host
+gets the outputs before it sets the inputs, the Jacobi exchange, that is the abscissa
+of the step before; WheelSoil's ``ground.x`` moves the plane from there).
 See readme.md for the variables, surface codes and models.
 """
 import ctypes
@@ -24,6 +26,8 @@ from terrain_profile.rim_envelope import RimEnvelope
 WHEELS = (1, 2, 3)
 #: (wheel, input name, height output, slope output) of every wheel station.
 QUERIES = tuple((i, f"x[{i}]", f"height[{i}]", f"slope[{i}]") for i in WHEELS)
+#: The echo of each query abscissa: the x[i] height[i] and slope[i] were answered at.
+ORIGINS = tuple(f"origin.x[{i}]" for i in WHEELS)
 #: values -> the query abscissae x[i], in the order of QUERIES.
 _QUERY_INPUTS = itemgetter(*(x_name for _, x_name, _, _ in QUERIES))
 
@@ -87,6 +91,10 @@ class TerrainProfile(LunarSlave):
             self.output(f"slope[{i}]", unit="rad", depends=(f"x[{i}]",),
                         description=f"slope angle of that plane (of the contact normal "
                                     f"from the vertical) at x[{i}]")
+        for i, name in zip(WHEELS, ORIGINS):
+            self.output(name, unit="m", depends=(f"x[{i}]",),
+                        description=f"x[{i}] that height[{i}] and slope[{i}] were answered "
+                                    "at (a wheel's ground.x)")
         self.output("rms", unit="m", description="RMS height of the synthesized rough section")
         self._profile = None
         self._envelope = None
@@ -117,15 +125,18 @@ class TerrainProfile(LunarSlave):
         xs = _QUERY_INPUTS(values)
         answers = self._envelope.planes(xs)
         x_end = self._profile.x_end
-        for (i, _, height_name, slope_name), x, (height, slope) in zip(QUERIES, xs, answers):
+        for (i, _, height_name, slope_name), origin, x, (height, slope) in zip(
+                QUERIES, ORIGINS, xs, answers):
             values[height_name] = height
             values[slope_name] = slope
+            values[origin] = x
             if not 0.0 <= x <= x_end:
                 self._report_outside(i, x, height)
 
     def native_step(self):
         """The compiled envelope as the step (RimEnvelope.compiled_step): each query's
-        height and slope into its outputs, as _answer_queries; a query outside the
+        height and slope into its outputs and its abscissa into origin.x[i], as
+        _answer_queries; a query outside the
         profile that has not been reported goes to Python, which reports it."""
         compiled = self._envelope.compiled_step(self._reported)
         if compiled is None:
@@ -133,6 +144,7 @@ class TerrainProfile(LunarSlave):
         first = len(QUERIES)  # the results follow the inputs: 3 per query
         written = [(first + 3 * k + j, name) for k, (_, _, height, slope) in enumerate(QUERIES)
                    for j, name in ((0, height), (1, slope))]
+        written += list(enumerate(ORIGINS))  # the inputs come first in the buffer
         return NativeStep(*compiled, [x for _, x, _, _ in QUERIES], 3 * len(QUERIES), written)
 
     def _report_outside(self, wheel, x, height):

@@ -17,6 +17,7 @@ from pythonfmu import Fmi2Slave  # noqa: F401  (pythonfmu looks for this import)
 from wheel_soil.contact import SinkageOutOfRange, WheelSoilModel
 from wheel_soil.fmi_support import DiscardStep, LunarSlave, NativeStep
 from wheel_soil.geometry import GEOMETRY, PARAMETER_NAMES, VaneWheel
+from wheel_soil.ground_patch import ground_at
 from wheel_soil.interaction import DING_2011, FITTED_LUG_RATIO, FITTED_SLIP, Interaction
 from wheel_soil.interaction import PARAMETER_NAMES as INTERACTION_NAMES
 from wheel_soil.lateral import OUTPUTS as LATERAL_NAMES, lateral_force
@@ -75,6 +76,9 @@ INPUTS = (
     ("ground.height", 0.0, "m", "ground height at the wheel's query abscissa"),
     ("ground.slope", 0.0, "rad", "ground slope angle atan(dh/dx) there, in (-pi/2, pi/2)"),
 )
+#: The abscissa the ground plane was given at (with ground.from_x 1; ground_patch).
+GROUND_X = ("ground.x", 0.0, "m", "abscissa ground.height and ground.slope were taken at "
+            "(the terrain's origin.x[i]); used with ground.from_x = 1")
 #: The inputs that enter the forces, in the argument order of WheelSoilModel.evaluate.
 MODEL_INPUTS = tuple(name for name, *_ in INPUTS if name != "wheel.x")
 #: What the wheel ahead left under its bottom (its track.* outputs): written into this
@@ -102,7 +106,7 @@ LATERAL = tuple(zip(LATERAL_NAMES, ("N", "N/m", "N.s/m", "N.s/m", "N.s/m"), (
 LATERAL_ORIGIN = "origin.vy"
 #: The inputs of the compiled step (wheel_soil_core.c, wheel_soil_step), in order.
 STEP_INPUTS = (MODEL_INPUTS + ("wheel.x",) + tuple(name for name, *_ in LEAD)
-               + (LATERAL_INPUT[0],))
+               + (LATERAL_INPUT[0], GROUND_X[0]))
 #: The expansion point of the load's linearization: the wheel state the outputs were
 #: evaluated at, given back with them so that the rover expands about it whatever the
 #: engine's order (docs/architecture.md); (output, input it echoes, unit, description).
@@ -260,14 +264,22 @@ class WheelSoil(LunarSlave):
         self.parameter("slip_v_min", 0.01, unit="m/s", min=0.0,
                        description="speed below which slip and rolling resistance are "
                                    "regularised (> 0)")
-        for name, start, unit, description in INPUTS + LEAD + (LATERAL_INPUT,):
+        self.parameter("ground.from_x", 0, kind=int, min=0, max=1,
+                       description="1: ground.height and ground.slope are the plane the "
+                                   "terrain gave at ground.x, taken along its slope to "
+                                   "wheel.x (a host that gets the terrain's outputs before "
+                                   "it sets its inputs passes the plane of the step "
+                                   "before); 0 (default): they were taken at wheel.x, "
+                                   "ground.x is not used")
+        for name, start, unit, description in INPUTS + LEAD + (LATERAL_INPUT, GROUND_X):
             self.input(name, start, unit=unit, description=description)
+        ground = MODEL_INPUTS + ("wheel.x", GROUND_X[0])
         for name, _, unit, description in OUTPUTS:
             self.output(name, unit=unit, description=description,
-                        max=OUTPUT_MAXIMA.get(name), depends=MODEL_INPUTS + ("wheel.x",))
+                        max=OUTPUT_MAXIMA.get(name), depends=ground)
         for name, unit, description in LATERAL:
             self.output(name, unit=unit, description=description,
-                        depends=MODEL_INPUTS + ("wheel.x", LATERAL_INPUT[0]))
+                        depends=ground + (LATERAL_INPUT[0],))
         self.output(LATERAL_ORIGIN, unit="m/s", depends=(LATERAL_INPUT[0],),
                     description="wheel.vy the lateral force and its Jacobian were "
                                 "evaluated at (the spatial rover's vy0)")
@@ -383,6 +395,7 @@ class WheelSoil(LunarSlave):
         if compiled is None:
             return None
         function, core = compiled
+        core.ground_from_x = self["ground.from_x"]
         first = len(STEP_INPUTS)
         results = len(self._output_names)
         written = ([(first + k, name) for k, name in enumerate(self._output_names)]
@@ -476,6 +489,8 @@ class WheelSoil(LunarSlave):
             raise ValueError(f"input 'ground.slope' = {slope:g} rad is out of range: "
                              "must be in (-pi/2, pi/2)")
         x = values["wheel.x"]
+        if self["ground.from_x"]:
+            state = state[:5] + (ground_at(state[5], slope, values[GROUND_X[0]], x), slope)
         rut = self._rut(x)
         model = self.contact_model
         full = state + (self.sinkage_slip,) + rut + self.own

@@ -208,7 +208,7 @@ class WheelSoilModel:
                              Au=0.0 if reloading is None else reloading.Au,
                              own_depth=0.0, own_travel=0.0, lead_x=0.0, lead_depth=0.0,
                              lead_pressure=0.0, spacing=0.0,
-                             width=wheel.width,
+                             width=wheel.width, ground_from_x=0.0,
                              **{f: getattr(soil, f) for f in ("kc", "kphi", "c", "K", "gamma",
                                                               "mu_m")})
             self._native = soil_native.NativeEvaluation(function, constants, self.bulldozing)

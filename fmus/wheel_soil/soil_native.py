@@ -20,7 +20,7 @@ CORE_FIELDS = ("radius", "rim_radius", "pitch", "vane_width", "vane_rows",
                "capacity_ratio", "exponent_base", "exponent_growth", "interface_K",
                "sinkage_slip", "slip_max", "memory", "k0", "Au", "own_depth", "own_travel",
                "lead_x", "lead_depth", "lead_pressure", "spacing",
-               "kc", "kphi", "c", "K", "gamma", "mu_m", "width")
+               "kc", "kphi", "c", "K", "gamma", "mu_m", "width", "ground_from_x")
 BULLDOZING_FIELDS = ("tan_phi", "cohesive", "frictional", "l0_ratio", "end_gamma", "end_c")
 #: Number of results: the fields of ContactForces.
 OUT_SIZE = 36

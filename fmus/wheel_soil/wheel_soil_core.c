@@ -30,6 +30,7 @@ typedef struct {
     double spacing;          /* Trace: node spacing */
     double kc, kphi, c, K, gamma, mu_m;
     double width;            /* the wheel width (lateral_force) */
+    double ground_from_x;    /* 1: the ground moved from ground.x to wheel.x (ground_at) */
     long bulldozing;   /* 1: the six bulldozing terms below are used */
     double tan_phi, cohesive, frictional, l0_ratio, end_gamma, end_c;
     long element_count;      /* geometry.tread: (shift, half-angle, weight) triples */
@@ -41,6 +42,11 @@ typedef struct {
 } Core;
 
 enum { OUT_SIZE = 36, STATE_SIZE = 12 };
+
+/* ground_patch.ground_at */
+static double ground_at(double height, double slope, double x_taken, double x) {
+    return height + tan(slope) * (x - x_taken);
+}
 
 /* soil_memory.own_memory */
 static double own_memory(double depth, double travel, double radius) {
@@ -504,7 +510,9 @@ static void advance(const Core* p, const double* state, const double* out, doubl
 /*
  * WheelSoil's compiled step (fmus/common/status_shim.c, "Compiled step"), as
  * WheelSoil._update(h): in = z, vx, vz, omega, angle, ground height, slope (the FMU's
- * MODEL_INPUTS), then wheel.x, lead.x, lead.sinkage, lead.pressure, wheel.vy (STEP_INPUTS). The
+ * MODEL_INPUTS), then wheel.x, lead.x, lead.sinkage, lead.pressure, wheel.vy, ground.x
+ * (STEP_INPUTS); with ground_from_x the ground height is the plane's at wheel.x
+ * (ground_at, from ground.x, in[12]). The
  * state held in the context (s_f, the own memory) advances over the step from the
  * results at the inputs, the wheel ahead's move since its last sample is written into
  * the trace, then out: the OUT_SIZE results of wheel_soil_evaluate at the inputs, the
@@ -522,6 +530,7 @@ int wheel_soil_step(Core* p, const double* in, double* out, double h) {
     if (p->memory && trace_lost(p, in[7])) return 1;
     double state[STATE_SIZE];
     for (int i = 0; i < 7; ++i) state[i] = in[i];
+    if (p->ground_from_x) state[5] = ground_at(in[5], in[6], in[12], in[7]);
     state[7] = p->sinkage_slip;
     state[8] = state[9] = 0.0;
     if (p->memory) trace_read(p, in[7], &state[8], &state[9]);
