@@ -198,6 +198,43 @@ PLAIN_SCRIPT = textwrap.dedent("""
 """)
 
 
+LEFT_TO_THE_EXIT = textwrap.dedent("""
+    import atexit, gc, sys
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    def check():  # registered before the FMU loads: runs after its exit handlers
+        rovers = [o for o in gc.get_objects() if type(o).__name__ == "PlanarRover"]
+        print("left in the spaces:",
+              [(len(r.space.bodies), len(r.space.constraints)) for r in rovers])
+
+    atexit.register(check)
+    md = read_model_description(sys.argv[1])
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(sys.argv[1]),
+                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="rover")
+    fmu.instantiate()
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    for k in range(4):
+        fmu.doStep(k * 0.0025, 0.0025)
+""")
+
+
+def test_a_rover_left_to_the_exit_has_its_space_emptied_first(tmp_path):
+    """A host that never frees the instance (PyFMI frees its models only as the
+    interpreter clears its modules): the rover's joints and bodies leave its pymunk
+    space at the interpreter's exit, before the last garbage collection, whose arbitrary
+    order of pymunk's finalizers segfaulted a PyFMI script (docs/interoperability.md,
+    "The crashes at exit"; without the exit handler: 6 bodies and 6 joints left)."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    proc = subprocess.run([sys.executable, "-c", LEFT_TO_THE_EXIT,
+                           str(ensure_fmu("RoverPlanar"))], cwd=tmp_path, env=env,
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "left in the spaces: [(0, 0)]" in proc.stdout, proc.stdout
+
+
 @pytest.mark.parametrize("model", sorted(fmu_scripts()))
 def test_plain_fmpy_scripts_exit_cleanly(model, tmp_path):
     """A user's script, with the interpreter's whole teardown: status 0 every time."""

@@ -48,8 +48,10 @@ any body speed above SPEED_LIMIT, any spin rate above SPEED_LIMIT / wheel radius
 chassis vertical acceleration (internal-step value) above ACCEL_LIMIT, a joint gap above
 JOINT_GAP_LIMIT, or a non-finite state raise :class:`BlowUp`.
 """
+import atexit
 import ctypes
 import math
+import weakref
 
 import pymunk
 from pymunk._chipmunk_cffi import ffi, lib
@@ -166,6 +168,30 @@ class BlowUp(RuntimeError):
     """The state left the physical bounds (see the module docstring)."""
 
 
+#: The rovers alive in this process, whose spaces _empty_spaces empties at its exit.
+_LIVE = weakref.WeakSet()
+
+
+def _empty_spaces():
+    """Take every live rover's joints and bodies out of its space, at the interpreter's
+    exit while Python still runs (an atexit handler).
+
+    pymunk frees each Chipmunk object by a finalizer of its own, and a space's
+    finalizer takes its bodies out through Python callbacks. A host that keeps an FMU
+    instance to its own teardown (PyFMI frees its models as the interpreter clears its
+    modules) leaves them to the interpreter's last garbage collection, where those
+    callbacks no longer run (CFFI: "@ffi.def_extern() was not called in the current
+    subinterpreter") and the finalizers' order is arbitrary: a body's finalizer then
+    took itself out of a space already freed (SIGSEGV in cpSpaceRemoveBody, at the exit
+    of a PyFMI script, docs/interoperability.md). Out of the space, no finalizer touches
+    another object."""
+    for rover in list(_LIVE):
+        rover.space.remove(*rover.pins, rover.gear, *rover.bodies)
+
+
+atexit.register(_empty_spaces)
+
+
 class PlanarRover:
     """One side of a rocker-bogie rover as a pymunk multibody system.
 
@@ -235,6 +261,7 @@ class PlanarRover:
         self._native = (None if function is None else
                         rover_native.NativeSubsteps(function, self._space_ptr, self._body_ptr,
                                                     self.controllers[0], self._joint_index))
+        _LIVE.add(self)
 
     @property
     def native(self):
