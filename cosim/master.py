@@ -99,8 +99,9 @@ WHEEL_STATE = ("x", "z", "vx", "vz", "omega", "angle")
 #: A wheel's inputs: its state, then the ground height and slope under it and the
 #: abscissa they were answered at (the terrain's origin.x[i]; with ground.from_x, the
 #: wheel takes the plane from there to its own wheel.x: WHEEL_GROUND).
-WHEEL_INPUTS = (tuple(f"wheel.{s}" for s in WHEEL_STATE)
-                + ("ground.height", "ground.slope", "ground.x"))
+#: The terrain's outputs per query, "<name>[i]", and the wheel inputs they feed, in order.
+GROUND = (("height", "ground.height"), ("slope", "ground.slope"), ("origin.x", "ground.x"))
+WHEEL_INPUTS = tuple(f"wheel.{s}" for s in WHEEL_STATE) + tuple(inp for _, inp in GROUND)
 #: The wheels' setting that makes them read ground.x (WheelSoil's ground.from_x): in the
 #: Jacobi exchange the terrain's outputs were answered at the abscissa of the step before.
 WHEEL_GROUND = {"ground.from_x": 1}
@@ -162,9 +163,7 @@ def connections():
     for i in WHEELS:
         wheel = f"wheel{i}"
         links.append(("rover", f"query[{i}].x", "terrain", f"x[{i}]"))
-        links.append(("terrain", f"height[{i}]", wheel, "ground.height"))
-        links.append(("terrain", f"slope[{i}]", wheel, "ground.slope"))
-        links.append(("terrain", f"origin.x[{i}]", wheel, "ground.x"))
+        links += [("terrain", f"{out}[{i}]", wheel, inp) for out, inp in GROUND]
         links += [("rover", f"wheel[{i}].{s}", wheel, f"wheel.{s}") for s in WHEEL_STATE]
         links += [(wheel, out, "rover", f"wheel[{i}].{inp}")
                   for out, inp in zip(WHEEL_FORCES + WHEEL_ORIGIN, ROVER_LOADS)]
@@ -712,8 +711,9 @@ def _run(case, handles, params, progress, max_time, record):
     rear_x = query.start + 2
     # wheel j's inputs: its state, then the ground height, slope and abscissa under it
     wheel_gather = np.array([list(range(n_direct + 6 * j, n_direct + 6 * j + 6))
-                             + [c_ground + j, c_ground + 3 + j, c_ground + 6 + j]
-                             for j in range(3)])
+                             + [c_ground + TERRAIN_GOT.index(f"{out}[{i}]")
+                                for out, _ in GROUND]
+                             for j, i in enumerate(WHEELS)])
     # the rover's load inputs: per wheel the forces and the expansion point with the
     # soil's law (WHEEL_FORCES + WHEEL_ORIGIN), found by name in what was got
     forces_gather = np.array([c + WHEEL_GOT.index(name) for c in c_wheel

@@ -42,7 +42,7 @@ def wheel_ahead(i):
 
 WHEEL_STATE = master.WHEEL_STATE + ("vy",)
 WHEEL_INPUTS = (tuple(f"wheel.{s}" for s in WHEEL_STATE)
-                + ("ground.height", "ground.slope", "ground.x"))
+                + tuple(inp for _, inp in master.GROUND))
 #: The lateral outputs of a wheel and the rover inputs they connect to, in order.
 LATERAL_OUT = ("force.y", "dFy_dz", "dFy_dvx", "dFy_dvz", "dFy_dvy", "origin.vy")
 LATERAL_IN = ("Fy", "dFy_dz", "dFy_dvx", "dFy_dvz", "dFy_dvy", "vy0")
@@ -70,9 +70,7 @@ def connections():
         wheel = f"wheel{i}"
         terrain, j = side_of(i)
         links.append(("rover", f"query[{i}].x", terrain, f"x[{j}]"))
-        links.append((terrain, f"height[{j}]", wheel, "ground.height"))
-        links.append((terrain, f"slope[{j}]", wheel, "ground.slope"))
-        links.append((terrain, f"origin.x[{j}]", wheel, "ground.x"))
+        links += [(terrain, f"{out}[{j}]", wheel, inp) for out, inp in master.GROUND]
         links += [("rover", f"wheel[{i}].{s}", wheel, f"wheel.{s}") for s in WHEEL_STATE]
         links += [(wheel, out, "rover", f"wheel[{i}].{inp}")
                   for out, inp in zip(master.WHEEL_FORCES + master.WHEEL_ORIGIN + LATERAL_OUT,
@@ -137,9 +135,10 @@ def run(case, handles, params, progress, max_time, record):
     n_state = len(WHEEL_STATE)
 
     def ground(i):
-        """Line indices of the height, the slope and their abscissa under wheel i."""
+        """Line indices of the height, the slope and their abscissa under wheel i (the
+        wheel's ground inputs, master.GROUND)."""
         t, j = list(TRACKS).index(side_of(i)[0]), side_of(i)[1]
-        return [c_ground[t] + j - 1, c_ground[t] + 3 + j - 1, c_ground[t] + 6 + j - 1]
+        return [c_ground[t] + TERRAIN_GOT.index(f"{out}[{j}]") for out, _ in master.GROUND]
 
     wheel_gather = [np.array(list(range(n_direct + n_state * (i - 1),
                                         n_direct + n_state * i)) + ground(i)) for i in WHEELS]
