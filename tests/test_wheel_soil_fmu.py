@@ -63,6 +63,7 @@ def wheel(fmu):
     ("track.spacing", 0.0, "track.spacing = 0 m is out of range: must be > 0"),
     ("track.window", 0.001, "track.window = 0.001 m is out of range: must be >= 2"),
     ("memory.enabled", 2, "'memory.enabled' = 2 is out of range"),
+    ("ground.from_x", 2, "'ground.from_x' = 2 is out of range"),
 ])
 def test_bad_parameter_is_fmi2error_naming_the_value(wheel, name, value, message):
     with pytest.raises(FmuCallError) as error:
