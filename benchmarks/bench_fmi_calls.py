@@ -11,7 +11,11 @@
 - our Python: the FMU class's own set_real / get_real / do_step, the methods pythonfmu's
   bridge calls, with the arguments it passes.
 
-FMI, Python minus our Python is what pythonfmu's layer costs per call. The calls are those of one
+FMI, Python minus our Python is what pythonfmu's layer costs per call. The FMU state's
+calls, which error-controlled hosts make at every step (PyFMI's Master saves each
+instance's state, steps it once, restores it and steps it twice), are timed the same way:
+getFMUstate (each followed by freeFMUstate) and setFMUstate of a state saved after a
+step; they are not among the master's calls per step. The calls are those of one
 communication step of the default run, with its variable lists: per step the master
 makes 15 calls (set, step and get on the terrain, the three wheels and the rover).
 RoverPlanar's doStep is left out: its cost is its physics (the compiled internal-step
@@ -79,6 +83,11 @@ def calls(backend, name, fmu, parameters, inputs, outputs, stepped):
         if stepped:
             step = handle.stepper()
             functions["doStep"] = lambda: step(0.0, 0.02)
+            step(0.0, 0.02)
+        fmu = handle.inst.fmu
+        saved = fmu.getFMUstate()
+        functions["getState"] = lambda: fmu.freeFMUstate(fmu.getFMUstate())
+        functions["setState"] = lambda: fmu.setFMUstate(saved)
     else:
         model = handle.model
         ref = {n: r for r, n in enumerate(model._names_by_ref)}
@@ -87,6 +96,10 @@ def calls(backend, name, fmu, parameters, inputs, outputs, stepped):
                      "get": lambda: model.get_real(out_refs)}
         if stepped:
             functions["doStep"] = lambda: model.do_step(0.0, 0.02)
+            model.do_step(0.0, 0.02)
+        saved = model._get_fmu_state()
+        functions["getState"] = model._get_fmu_state
+        functions["setState"] = lambda: model._set_fmu_state(saved)
     return handle, functions
 
 
@@ -130,17 +143,18 @@ def main():
     ensure_all()
     print(f"per-call CPU time [us], median of {args.rounds} batches of {args.calls}, load average "
           f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
-    print(f"  {'instance':<8} {'call':<7} {'values':>6} {'FMI fast':>9} {'FMI Python':>10} "
+    print(f"  {'instance':<8} {'call':<8} {'values':>6} {'FMI fast':>9} {'FMI Python':>10} "
           f"{'our Python':>10} {'pythonfmu':>9}")
     per_step = [0.0, 0.0, 0.0]
     for spec in CALLS:
         name, inputs, outputs = spec[0], spec[3], spec[4]
         for call, figures in measure(spec, args.calls, args.rounds).items():
             fast, slow, python = figures
-            size = {"set": len(inputs), "get": len(outputs), "doStep": ""}[call]
-            print(f"  {name:<8} {call:<7} {size:>6} {fast:9.2f} {slow:10.2f} {python:10.2f} "
+            size = {"set": len(inputs), "get": len(outputs)}.get(call, "")
+            print(f"  {name:<8} {call:<8} {size:>6} {fast:9.2f} {slow:10.2f} {python:10.2f} "
                   f"{slow - python:9.2f}")
-            per_step = [total + PER_STEP[name] * f for total, f in zip(per_step, figures)]
+            if call in ("set", "get", "doStep"):
+                per_step = [total + PER_STEP[name] * f for total, f in zip(per_step, figures)]
     fast, slow, python = per_step
     print(f"one communication step's calls (rover doStep left out): {fast:.0f} us through FMI "
           f"with the fast Real access, {slow:.0f} us without ({python:.0f} us of it our "

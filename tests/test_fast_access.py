@@ -403,3 +403,37 @@ def test_the_rover_compiled_step_in_its_modes_gives_the_python_numbers(
                                                          monkeypatch, parameters, h)
     assert fast_record == python_record
     assert python_steps == 0
+
+
+@pytest.mark.parametrize("fmu", sorted(CASES))
+def test_a_restored_state_steps_compiled_after_an_error_and_in_another_build(
+        fmu, monkeypatch):
+    """fmi2SetFMUstate keeps the compiled step registered for the build it belongs to
+    (fmi_support.LunarSlave._enable): a state restored into the same instance after an
+    error, and one restored into an instance built from other parameters, step compiled
+    again (no Python step) with the numbers of the run that saved it."""
+    inst = started(fmu, f"restore-{fmu}", True, monkeypatch)
+    other = FmuInstance(ensure_fmu(fmu), f"restore-other-{fmu}")
+    try:
+        run(inst, steps=3)
+        state = inst.fmu.getFMUstate()
+        serialized = inst.fmu.serializeFMUstate(state)
+        reference = run(inst, steps=2)
+        first_input = next(iter(CASES[fmu][1]))
+        inst.set({first_input: float("nan")})
+        with pytest.raises(FmuCallError) as error:
+            inst.step(0.0, H)
+        assert error.value.status == 3  # fmi2Error: the instance is in the error state
+        inst.fmu.setFMUstate(state)
+        inst.fmu.freeFMUstate(state)
+        steps = counted_steps(python_model(f"restore-{fmu}"))
+        assert run(inst, steps=2) == reference
+        assert steps["step"] == 0
+        other.initialize()  # the default parameters: the state's rebuilds the model
+        other.fmu.setFMUstate(other.fmu.deSerializeFMUstate(serialized))
+        steps = counted_steps(python_model(f"restore-other-{fmu}"))
+        assert run(other, steps=2) == reference
+        assert steps["step"] == 0
+    finally:
+        inst.close()
+        other.close()

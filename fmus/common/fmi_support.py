@@ -31,8 +31,10 @@ step, the model in no error state and ready, :meth:`LunarSlave.native_ready`), a
 every other step to :meth:`do_step`, which does it or reports why it cannot. The outputs
 the shim computed are read back before Python next uses them (:meth:`_pull`).
 """
+import base64
 import ctypes
 import hashlib
+import json
 import math
 import os
 import struct
@@ -224,6 +226,24 @@ def load_compiled(path, symbol, restype, required=None):
     return function
 
 
+#: The key of a bytes value in a serialized FMU state (LunarSlave._fmu_state_to_bytes).
+BYTES_KEY = "base64 bytes"
+
+
+def _bytes_to_json(value):
+    """json.dumps' default: a bytes value as {BYTES_KEY: its base64}."""
+    if isinstance(value, bytes):
+        return {BYTES_KEY: base64.b64encode(value).decode("ascii")}
+    raise TypeError(f"an FMU state holds a {type(value).__name__}, which JSON cannot hold")
+
+
+def _bytes_from_json(mapping):
+    """json.loads' object_hook: :func:`_bytes_to_json` undone."""
+    if len(mapping) == 1 and BYTES_KEY in mapping:
+        return base64.b64decode(mapping[BYTES_KEY])
+    return mapping
+
+
 def _layout(refs):
     """struct.Struct reading the doubles at the value references ``refs`` (ascending)
     from an array of doubles indexed by value reference (the others are skipped)."""
@@ -299,6 +319,8 @@ class LunarSlave(Fmi2Slave):
         self._shim_log = None  # the shim's lunarFastLog, once attached
         self._shim_native = None  # the shim's lunarFastNative, once attached
         self._native = None  # the NativeStep registered with the shim
+        self._builds = 0  # how many times the model has been built (setup or a restore)
+        self._registered = None  # the build (_builds) whose compiled step the shim has
         self._directional = None  # the DIRECTIONAL callback registered with the shim
         self._built_from = None  # the parameter values the model was built from
         self._bounded_inputs = None  # (input, min, max) of the bounded ones, at the first check
@@ -512,11 +534,19 @@ class LunarSlave(Fmi2Slave):
     def _enable(self):
         """The shim may answer in stepping mode only: in initialization mode every set
         makes the outputs stale and every get rebuilds the model (_refresh_outputs).
-        In stepping mode it gets the model's compiled step (:meth:`native_step`) anew,
-        for the model as it is now built."""
+        In stepping mode it gets the model's compiled step (:meth:`native_step`) for the
+        model as it is now built: anew after each build, none in an error state; a
+        restored FMU state of the same build keeps the one registered (its state goes
+        to it in :meth:`_arm`), which makes fmi2SetFMUstate about ten times cheaper
+        (benchmarks/bench_fmi_calls.py)."""
         self._flags[ENABLED] = enabled = self._initialized and not self._initializing
         if enabled and self._shim_native is not None:
-            self._register_native(self.native_step() if self._failure is None else None)
+            if self._failure is not None:
+                self._registered = None
+                self._register_native(None)
+            elif self._registered != self._builds:
+                self._register_native(self.native_step())
+                self._registered = self._builds
         self._arm()
 
     def _register_native(self, native):
@@ -687,6 +717,7 @@ class LunarSlave(Fmi2Slave):
     def _initialize(self):
         self.check_parameters()
         self._built_from = None
+        self._builds += 1
         self.setup()
         self._built_from = self._parameter_values()
 
@@ -942,6 +973,17 @@ class LunarSlave(Fmi2Slave):
                 self._fail(str(exc))
         return state
 
+    @staticmethod
+    def _fmu_state_to_bytes(state):
+        """pythonfmu's fmi2SerializeFMUstate: the state as JSON, its bytes values (a
+        model's arrays, kept as bytes in the state a host holds) in base64."""
+        return json.dumps(state, default=_bytes_to_json).encode("utf-8")
+
+    @staticmethod
+    def _fmu_state_from_bytes(data):
+        """pythonfmu's fmi2DeSerializeFMUstate: :meth:`_fmu_state_to_bytes` undone."""
+        return json.loads(data.decode("utf-8"), object_hook=_bytes_from_json)
+
     def _set_fmu_state(self, state):
         self._failure = None  # restoring a state is how a host recovers from an error
         self._flags[DIRTY] = self._flags[AHEAD] = 0  # the state's values replace the shim's
@@ -958,6 +1000,7 @@ class LunarSlave(Fmi2Slave):
         if built_from is not None:
             if self._built_from != built_from:
                 self._built_from = None
+                self._builds += 1
                 self.build()
                 self._built_from = self._parameter_values()
             self.set_state(state["model"])

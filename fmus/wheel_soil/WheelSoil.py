@@ -8,7 +8,6 @@ trace of the wheel ahead, read at ``wheel.x``; wheel_soil.soil_memory), which th
 advances over the step. See readme.md for the variables, soil sets, equations and
 sources.
 """
-import base64
 import math
 from operator import itemgetter
 
@@ -427,8 +426,7 @@ class WheelSoil(LunarSlave):
     def get_state(self):
         return {"stepped": self._stepped, "sinkage_slip": self.sinkage_slip,
                 "own": self.own, "lead": self.lead, "trace_lost": self._trace_lost,
-                "trace": None if self.trace is None
-                else base64.b64encode(self.trace.state()).decode("ascii")}
+                "trace": None if self.trace is None else self.trace.state()}
 
     def set_state(self, state):
         self._stepped = state["stepped"]
@@ -437,7 +435,7 @@ class WheelSoil(LunarSlave):
         self.lead = tuple(state["lead"])
         self._trace_lost = state["trace_lost"]
         if self.trace is not None:
-            self.trace.restore(base64.b64decode(state["trace"]))
+            self.trace.restore(state["trace"])
 
     def partials(self):
         """The force's Jacobian the model outputs (stiffness, damping, dFx_dz, ...): the
