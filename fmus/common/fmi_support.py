@@ -537,7 +537,7 @@ class LunarSlave(Fmi2Slave):
         In stepping mode it gets the model's compiled step (:meth:`native_step`) for the
         model as it is now built: anew after each build, none in an error state; a
         restored FMU state of the same build keeps the one registered (its state goes
-        to it in :meth:`_arm`), which makes fmi2SetFMUstate about ten times cheaper
+        to it in :meth:`_arm`), which makes fmi2SetFMUstate 20 to 40 times cheaper
         (benchmarks/bench_fmi_calls.py)."""
         self._flags[ENABLED] = enabled = self._initialized and not self._initializing
         if enabled and self._shim_native is not None:
@@ -948,7 +948,8 @@ class LunarSlave(Fmi2Slave):
         state restored into another instance needs (:meth:`_set_fmu_state`)."""
 
     def get_state(self):
-        """Hidden model state as a JSON-serializable dict (for getFMUstate); the
+        """Hidden model state as a dict of JSON values and bytes (for getFMUstate; the
+        bytes go into a serialized state as base64, :meth:`_fmu_state_to_bytes`); the
         model built from the parameters is not part of it (:meth:`build`)."""
         return {}
 
