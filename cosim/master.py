@@ -96,11 +96,11 @@ EXCHANGES = ("gauss-seidel", "jacobi", "feedthrough")
 MPH = 1.0 / 3600.0  # 1 m/h in m/s
 
 WHEEL_STATE = ("x", "z", "vx", "vz", "omega", "angle")
+#: The terrain's outputs per query, "<name>[i]", and the wheel inputs they feed, in order.
+GROUND = (("height", "ground.height"), ("slope", "ground.slope"), ("origin.x", "ground.x"))
 #: A wheel's inputs: its state, then the ground height and slope under it and the
 #: abscissa they were answered at (the terrain's origin.x[i]; with ground.from_x, the
 #: wheel takes the plane from there to its own wheel.x: WHEEL_GROUND).
-#: The terrain's outputs per query, "<name>[i]", and the wheel inputs they feed, in order.
-GROUND = (("height", "ground.height"), ("slope", "ground.slope"), ("origin.x", "ground.x"))
 WHEEL_INPUTS = tuple(f"wheel.{s}" for s in WHEEL_STATE) + tuple(inp for _, inp in GROUND)
 #: The wheels' setting that makes them read ground.x (WheelSoil's ground.from_x): in the
 #: Jacobi exchange the terrain's outputs were answered at the abscissa of the step before.

@@ -98,7 +98,8 @@ SHORT_STEP_ITERATIONS = 100
 #: before left (at the rover's 10 iterations some 7e-5 m/s after 5 ms steps on the
 #: stand-in ground of the tests), which the short step would otherwise read as its own
 #: acceleration, that error over its length (there 237 m/s2 in 2.8e-7 s, a discard at
-#: 1330 m/s2 in 5e-8 s: steps of an error-controlled host). In it gravity moves a velocity by 1.6e-12 m/s and the bodies by 1e-13 m.
+#: 1330 m/s2 in 5e-8 s: steps of an error-controlled host). In it gravity moves a
+#: velocity by 1.6e-12 m/s and the bodies by 1e-13 m.
 #: Mirrored in rover_substeps.c (rover_step).
 SETTLE_STEP = 1e-12
 #: Bound on the separation of a pin joint's two anchor points [m].
